@@ -1,0 +1,226 @@
+"""Options, game resolution, output and progress shared by the CLI commands.
+
+Kept free of heavy imports at module level: it is imported when the parser is built.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any, Callable, TextIO
+
+__all__ = [
+    "add_format_option",
+    "add_game_source",
+    "game_from_args",
+    "emit",
+    "Progress",
+    "parse_fraction_arg",
+    "format_table",
+    "jsonable",
+]
+
+FAMILIES = ("prop1", "chain", "random", "normal-form")
+
+
+def add_format_option(p: argparse.ArgumentParser) -> None:
+    """``--format text|json`` (text: a readable table; json: one stable object on stdout)."""
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text)")
+
+
+def parse_fraction_arg(text: str) -> Any:
+    """An argparse ``type`` for exact numbers: ``0.9`` stays a float, ``9/10`` becomes a Fraction."""
+    from fractions import Fraction
+
+    t = text.strip()
+    if "/" in t:
+        try:
+            return Fraction(t)
+        except (ValueError, ZeroDivisionError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a rational 'p/q'") from None
+    try:
+        v = float(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    try:
+        return Fraction(t)  # decimal strings like 0.9 are exact decimals
+    except ValueError:
+        return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return v
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        out = [int(x) for x in text.replace("x", ",").split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers") from None
+    if not out or any(v < 1 for v in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: every action count must be at least 1")
+    return out
+
+
+def add_game_source(p: argparse.ArgumentParser, *, positional: bool = True) -> None:
+    """A game given as a file (positional) or as a family with its parameters."""
+    if positional:
+        p.add_argument("game", nargs="?", metavar="GAME_OR_FAMILY",
+                       help=f"a teamgames.game/1 JSON file, or a family name ({', '.join(FAMILIES)})")
+    g = p.add_argument_group("built-in family")
+    g.add_argument("--family", choices=FAMILIES, help="build the game from a family")
+    g.add_argument("--m", type=_positive_int, help="actions per agent (prop1, chain)")
+    g.add_argument("--n", type=_positive_int, help="agents counting the adversary (prop1, chain)")
+    g.add_argument("--k", type=_positive_int, help="chain length (chain)")
+    g.add_argument("--gamma", type=parse_fraction_arg, help="discount in [0, 1), e.g. 9/10 or 0.9")
+    g.add_argument("--states", type=_positive_int, help="number of states (random)")
+    g.add_argument("--team-actions", type=_int_list, help="members' action counts, e.g. 3,3,3 (random)")
+    g.add_argument("--adversary-actions", type=_positive_int, help="adversary action count (random)")
+    g.add_argument("--successors", type=_positive_int, help="successors per row, sparse (random)")
+    g.add_argument("--seed", type=int, default=None, help="seed for random games")
+    g.add_argument("--payoff", help="payoff JSON file (normal-form): nested list [m_1..m_T, m_adv]")
+
+
+def game_from_args(args: argparse.Namespace) -> Any:
+    """Build or load the game the arguments name; raise GameValidationError on a bad request."""
+    from fractions import Fraction
+
+    from .. import families
+    from ..errors import GameValidationError
+
+    source = getattr(args, "game", None)
+    family = args.family
+    if source is not None and source in FAMILIES:
+        if family is not None and family != source:
+            raise GameValidationError(f"family given twice: {source!r} and --family {family!r}")
+        family = source
+        source = None
+    if source is not None and family is not None:
+        raise GameValidationError("give either a game file or --family, not both")
+    if source is not None:
+        from ..io import load_game
+
+        return load_game(source)
+    if family is None:
+        raise GameValidationError("no game given: pass a game file or --family NAME")
+    gamma = args.gamma if args.gamma is not None else (Fraction(9, 10) if family != "random" else 0.9)
+
+    def need(*names: str) -> None:
+        missing = [f"--{n.replace('_', '-')}" for n in names if getattr(args, n) is None]
+        if missing:
+            raise GameValidationError(f"family {family!r} needs {', '.join(missing)}")
+
+    if family == "prop1":
+        need("m", "n")
+        return families.prop1(args.m, args.n, gamma)
+    if family == "chain":
+        need("m", "n", "k")
+        return families.chain(args.m, args.n, args.k, gamma)
+    if family == "random":
+        need("states", "team_actions", "adversary_actions")
+        return families.random_game(args.states, args.team_actions, args.adversary_actions,
+                                    gamma=gamma, successors=args.successors, rng=args.seed)
+    need("payoff")
+    from ..io import read_json_file
+
+    return families.normal_form(read_json_file(args.payoff, what="payoff"))
+
+
+def jsonable(x: Any) -> Any:
+    """Convert numpy scalars/arrays and Fractions to JSON-ready values (Fractions as 'p/q')."""
+    from fractions import Fraction
+
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, Fraction):
+        return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def emit(args: argparse.Namespace, data: dict[str, Any], text: Callable[[], str] | str,
+         *, stream: TextIO | None = None) -> None:
+    """Print ``data`` as one JSON object (``--format json``) or the text rendering."""
+    out = stream or sys.stdout
+    if getattr(args, "format", "text") == "json":
+        json.dump(jsonable(data), out, indent=2, sort_keys=False)
+        out.write("\n")
+    else:
+        out.write((text() if callable(text) else text).rstrip("\n") + "\n")
+
+
+def format_table(rows: list[list[Any]], header: list[str] | None = None) -> str:
+    """A plain aligned text table."""
+    cells = [[str(c) for c in r] for r in ([header] if header else []) + rows]
+    if not cells:
+        return ""
+    widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(max(map(len, cells)))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
+    if header:
+        lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+class Progress:
+    """A live progress line on stderr, shown only on a terminal and never with ``--format json``.
+
+    Call it as ``progress(done, total, note)``; ``close()`` ends the line.
+    """
+
+    def __init__(self, label: str, *, enabled: bool | None = None, stream: TextIO | None = None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = (self.stream.isatty() if enabled is None else enabled)
+        self.label = label
+        self.start = time.perf_counter()
+        self._last = 0.0
+
+    @classmethod
+    def for_args(cls, args: argparse.Namespace, label: str) -> "Progress":
+        return cls(label, enabled=(getattr(args, "format", "text") != "json" and sys.stderr.isatty()))
+
+    def __call__(self, done: float, total: float | None = None, note: str = "") -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < 0.1 and (total is None or done < total):
+            return
+        self._last = now
+        elapsed = now - self.start
+        if total:
+            frac = min(1.0, done / total)
+            bar = "#" * int(24 * frac) + "-" * (24 - int(24 * frac))
+            eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+            line = f"{self.label} [{bar}] {done:g}/{total:g} {elapsed:.1f}s eta {eta:.1f}s {note}"
+        else:
+            line = f"{self.label} {done:g} {elapsed:.1f}s {note}"
+        self.stream.write("\r" + line[:120].ljust(120))
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\r" + " " * 120 + "\r")
+            self.stream.flush()

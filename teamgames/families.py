@@ -1,0 +1,238 @@
+"""Built-in games: the paper's Proposition 1 and 2 games, normal-form games and seeded random games.
+
+The paper's games (Section 4.1 and Appendix A.2) have ``n`` agents: a team of ``n - 1`` members and
+one adversary, all with ``m`` actions.  "Agreement" means every agent, the adversary included, plays
+the same action.  In the ``k``-state chain ``S_1 .. S_k`` (start ``S_1``):
+
+* ``S_i`` for ``i < k``: reward 0; on agreement move to ``S_{i+1}``, otherwise stay;
+* ``S_k``: reward 1 on agreement and the game ends; otherwise reward 0 and stay.
+
+``k = 2`` is the game of Proposition 1.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import GameValidationError, ResourceLimitError
+from .game import MAX_DENSE_ENTRIES, MAX_JOINT_ROWS, TeamGame, to_fraction
+from ._rng import RngLike, as_generator
+
+__all__ = ["chain", "prop1", "normal_form", "random_game", "parse_discount"]
+
+
+def parse_discount(gamma: Any) -> Fraction | float:
+    """Read a discount given as a float, int, Fraction or ``"p/q"`` string; keep it exact if it is."""
+    if isinstance(gamma, str):
+        return to_fraction(gamma, where="discount")
+    if isinstance(gamma, (int, Fraction)) and not isinstance(gamma, bool):
+        return Fraction(gamma)
+    if isinstance(gamma, float):
+        return gamma
+    raise GameValidationError(f"discount: {gamma!r} is not a number")
+
+
+def _check_int(name: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < low:
+        raise GameValidationError(f"{name}: expected an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def chain(m: int, n: int, k: int, gamma: Any = Fraction(9, 10)) -> TeamGame:
+    """The ``k``-state chain game of the paper's Proposition 2 (``k = 2``: Proposition 1).
+
+    Parameters
+    ----------
+    m
+        Actions per agent, ``m >= 1``.
+    n
+        Agents counting the adversary, ``n >= 2`` (the team has ``n - 1`` members).
+    k
+        Number of states, ``k >= 1``.
+    gamma
+        Discount in ``[0, 1)``; a Fraction or ``"p/q"`` keeps the game exact.
+
+    Returns
+    -------
+    TeamGame
+        With exact rational data when ``gamma`` is exact.
+
+    Examples
+    --------
+    >>> g = chain(2, 3, 3, "1/2")
+    >>> g.n_states, g.team_actions, g.adversary_actions, g.is_exact
+    (3, (2, 2), 2, True)
+    """
+    m = _check_int("m", m, 1)
+    n = _check_int("n", n, 2)
+    k = _check_int("k", k, 1)
+    g = parse_discount(gamma)
+    team = n - 1
+    n_joint = m**team
+    rows = k * n_joint * m
+    if rows > MAX_JOINT_ROWS or rows * k > MAX_DENSE_ENTRIES:
+        raise ResourceLimitError(f"chain: m={m}, n={n}, k={k} gives {rows} rows, too large")
+    one, zero = Fraction(1), Fraction(0)
+    shape = (k, *([m] * team), m)
+    reward = np.full(shape, zero, dtype=object)
+    # agreement rows: joint action (c, .., c) against adversary action c
+    agree = [tuple([c] * team + [c]) for c in range(m)]
+    for c in agree:
+        reward[(k - 1, *c)] = one
+    t_rows: list[int] = []
+    t_cols: list[int] = []
+    t_vals: list[Fraction] = []
+    agree_flat = {(int(np.ravel_multi_index(c[:-1], [m] * team)) if team else 0, c[-1]) for c in agree}
+    for s in range(k):
+        for j in range(n_joint):
+            for b in range(m):
+                r = (s * n_joint + j) * m + b
+                if (j, b) in agree_flat:
+                    if s + 1 < k:
+                        t_rows.append(r)
+                        t_cols.append(s + 1)
+                        t_vals.append(one)
+                else:
+                    t_rows.append(r)
+                    t_cols.append(s)
+                    t_vals.append(one)
+    return TeamGame.from_arrays(
+        reward=reward,
+        transition=(np.array(t_rows, dtype=np.int64), np.array(t_cols, dtype=np.int64), t_vals),
+        discount=g,
+        initial=0,
+        states=[f"S{i + 1}" for i in range(k)],
+        name=f"chain-m{m}-n{n}-k{k}",
+    )
+
+
+def prop1(m: int, n: int, gamma: Any = Fraction(9, 10)) -> TeamGame:
+    """The two-state game of the paper's Proposition 1 (the chain with ``k = 2``)."""
+    g = chain(m, n, 2, gamma)
+    return g.replace(name=f"prop1-m{m}-n{n}")
+
+
+def normal_form(payoff: Any, *, name: str = "normal-form") -> TeamGame:
+    """A one-shot team game: one state, no continuation (``gamma = 0``).
+
+    Parameters
+    ----------
+    payoff
+        Array-like of shape ``(m_1, .., m_T, m_adv)``: the team's payoff.
+
+    Examples
+    --------
+    >>> g = normal_form([[1, 0], [0, 1]])
+    >>> g.team_actions, g.adversary_actions
+    ((2,), 2)
+    """
+    arr = np.array(payoff, dtype=object)
+    if arr.ndim < 2:
+        raise GameValidationError(
+            f"payoff: expected shape [m_1, ..., m_T, m_adv] with at least one team member, "
+            f"got {list(arr.shape)}")
+    reward = arr[None, ...]
+    if isinstance(payoff, np.ndarray) and payoff.dtype != object:
+        reward = np.asarray(payoff)[None, ...]
+    return TeamGame.from_arrays(
+        reward=reward,
+        transition=(np.zeros(0, np.int64), np.zeros(0, np.int64), []),
+        discount=Fraction(0),
+        initial=0,
+        states=["S1"],
+        name=name,
+    )
+
+
+def random_game(
+    n_states: int,
+    team_actions: Sequence[int],
+    adversary_actions: int,
+    *,
+    gamma: Any = 0.9,
+    successors: int | None = None,
+    end_probability: float = 0.0,
+    reward_low: float = 0.0,
+    reward_high: float = 1.0,
+    rng: RngLike = None,
+    name: str | None = None,
+) -> TeamGame:
+    """A seeded random game with uniform rewards and Dirichlet(1) transition rows.
+
+    Parameters
+    ----------
+    n_states
+        Number of states.
+    team_actions
+        Action count of each member.
+    adversary_actions
+        Action count of the adversary.
+    gamma
+        Discount.
+    successors
+        If given, every (state, joint action, adversary action) row has exactly this many distinct
+        random successor states (the game is stored sparse); else rows are dense over all states.
+    end_probability
+        Each row's mass is ``1 - end_probability`` (the rest ends the game).
+    reward_low, reward_high
+        Rewards are uniform on this interval.
+    rng
+        A :class:`numpy.random.Generator`, an int seed or None.
+
+    Examples
+    --------
+    >>> g1 = random_game(4, [2, 2], 2, rng=0); g2 = random_game(4, [2, 2], 2, rng=0)
+    >>> bool((g1.reward_matrix == g2.reward_matrix).all())
+    True
+    """
+    n_states = _check_int("n_states", n_states, 1)
+    t = tuple(_check_int(f"team_actions[{i}]", a, 1) for i, a in enumerate(team_actions))
+    if not t:
+        raise GameValidationError("team_actions: the team needs at least one member")
+    b = _check_int("adversary_actions", adversary_actions, 1)
+    if not (0.0 <= float(end_probability) <= 1.0):
+        raise GameValidationError(f"end_probability: {end_probability!r} is outside [0, 1]")
+    if not (math.isfinite(reward_low) and math.isfinite(reward_high) and reward_low <= reward_high):
+        raise GameValidationError("reward_low, reward_high: need finite reward_low <= reward_high")
+    gen = as_generator(rng)
+    n_joint = math.prod(t)
+    n_rows = n_states * n_joint * b
+    if n_rows > MAX_JOINT_ROWS:
+        raise ResourceLimitError(f"random_game: {n_rows} rows exceed the limit {MAX_JOINT_ROWS}")
+    reward = gen.uniform(reward_low, reward_high, size=(n_states, *t, b))
+    mass = 1.0 - float(end_probability)
+    if successors is None:
+        if n_rows * n_states > MAX_DENSE_ENTRIES:
+            raise ResourceLimitError(
+                f"random_game: a dense transition with {n_rows * n_states} entries is too large; "
+                f"pass successors=")
+        w = gen.exponential(size=(n_rows, n_states))
+        w *= mass / w.sum(axis=1, keepdims=True)
+        P = sp.csr_array(w)
+    else:
+        succ = _check_int("successors", successors, 1)
+        if succ > n_states:
+            raise GameValidationError(f"successors: {succ} is more than n_states={n_states}")
+        if succ * 4 <= n_states:
+            cols = gen.integers(0, n_states, size=(n_rows, succ))
+            # resample rows with repeated successors (rare when succ << n_states)
+            while True:
+                srt = np.sort(cols, axis=1)
+                dup = (np.diff(srt, axis=1) == 0).any(axis=1) if succ > 1 else np.zeros(n_rows, bool)
+                if not dup.any():
+                    break
+                cols[dup] = gen.integers(0, n_states, size=(int(dup.sum()), succ))
+        else:
+            cols = np.argsort(gen.random((n_rows, n_states)), axis=1)[:, :succ]
+        w = gen.exponential(size=(n_rows, succ))
+        w *= mass / w.sum(axis=1, keepdims=True)
+        rows = np.repeat(np.arange(n_rows), succ)
+        P = sp.csr_array((w.reshape(-1), (rows, cols.reshape(-1))), shape=(n_rows, n_states))
+    label = name or (f"random-s{n_states}-t{'x'.join(map(str, t))}-b{b}"
+                     + (f"-succ{successors}" if successors else ""))
+    return TeamGame.from_arrays(reward=reward, transition=P, discount=gamma, initial=0, name=label)
