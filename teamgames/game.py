@@ -23,6 +23,7 @@ by :mod:`teamgames.io`) keep their exact data in :attr:`TeamGame.exact`, which t
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property
@@ -51,6 +52,11 @@ MAX_DENSE_ENTRIES = 2**28
 MAX_JOINT_ROWS = 2**27
 #: Rounding slack allowed when float probabilities of one row are summed (exact data get none).
 FLOAT_SUM_TOL = 1e-9
+#: Longest number string accepted (Python refuses to convert longer integers anyway).
+_MAX_NUMBER_CHARS = 4000
+#: Number strings: an integer, a rational ``p/q``, or a decimal with an exponent of at most three
+#: digits (a longer exponent could make Fraction build an enormous integer).
+_NUMBER_RE = re.compile(r"[+-]?(?:\d+(?:/\d+)?|(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d{1,3})?|\d+[eE][+-]?\d{1,3})")
 
 
 def to_fraction(x: object, *, where: str) -> Fraction:
@@ -73,10 +79,15 @@ def to_fraction(x: object, *, where: str) -> Fraction:
         return Fraction(float(x))
     if isinstance(x, str):
         text = x.strip()
+        if len(text) > _MAX_NUMBER_CHARS or not _NUMBER_RE.fullmatch(text):
+            shown = x if len(x) <= 40 else x[:37] + "..."
+            raise GameValidationError(f"{where}: {shown!r} is not a number or a rational 'p/q'")
         try:
             value = Fraction(text)
         except (ValueError, ZeroDivisionError):
-            raise GameValidationError(f"{where}: {x!r} is not a number or a rational 'p/q'") from None
+            # ValueError also covers Python's limit on the digits of an int
+            shown = x if len(x) <= 40 else x[:37] + "..."
+            raise GameValidationError(f"{where}: {shown!r} is not a number or a rational 'p/q'") from None
         return value
     raise GameValidationError(f"{where}: expected a number, got {type(x).__name__}")
 
