@@ -1,0 +1,83 @@
+"""``teamgames sweep CONFIG``: run a grid of solves and verifications, resumable, locally or on Dask."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import Progress, add_format_option, emit, format_table
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """Register the ``sweep`` command."""
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid of solves and verifications (resumable; local processes or Dask)",
+        description=(
+            "Run the tasks of a sweep configuration (JSON or TOML) and append one CSV row per "
+            "finished task. Restarting the same command on the same output resumes: tasks already "
+            "in the file are skipped and a partial last line left by a kill is repaired."),
+    )
+    p.add_argument("config", metavar="CONFIG", help="sweep configuration, .json or .toml")
+    p.add_argument("-o", "--output", metavar="CSV", default=None,
+                   help="results file (default: CONFIG with the suffix .csv)")
+    p.add_argument("-j", "--jobs", type=int, default=-1, metavar="N",
+                   help="local worker processes; 1 runs serially, -1 uses every core (default: -1)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.1:8786 (needs the dask extra)")
+    p.add_argument("--dry-run", action="store_true", help="list the tasks still to run and stop")
+    add_format_option(p)
+    p.set_defaults(run=run)
+
+
+def _num(x: Any, spec: str = ".4g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep; print the summary table (or JSON)."""
+    from pathlib import Path
+
+    from ..errors import FormatError
+    from ..sweep import _open_output, load_sweep_config, read_sweep, run_sweep, summarize_sweep
+
+    if args.jobs == 0 or args.jobs < -1:
+        raise FormatError(f"--jobs: {args.jobs} is not a number of processes (use >= 1 or -1)")
+    config = load_sweep_config(args.config)
+    output = Path(args.output) if args.output else Path(args.config).with_suffix(".csv")
+    if args.dry_run:
+        done = set()
+        if output.exists():
+            done, _ = _open_output(output)
+        pending = [t.task_id for t in config.tasks if t.task_id not in done]
+        emit(args, {"config": str(args.config), "output": str(output), "total": len(config.tasks),
+                    "pending": pending},
+             lambda: "\n".join(pending) + f"\n{len(pending)} of {len(config.tasks)} tasks to run")
+        return 0
+    progress = Progress.for_args(args, f"sweep {config.name}")
+    try:
+        report = run_sweep(config.tasks, output, n_jobs=args.jobs, scheduler=args.scheduler,
+                           progress=progress)
+    finally:
+        progress.close()
+    ids = {t.task_id for t in config.tasks}
+    summary = summarize_sweep([r for r in read_sweep(output) if r["task_id"] in ids])
+    data = {
+        "config": str(args.config), "output": str(output), "backend": report.backend,
+        "total": report.total, "skipped": report.skipped, "completed": report.completed,
+        "errors": report.errors, "seconds": report.seconds, "summary": summary,
+    }
+
+    def text() -> str:
+        rows = [[s["group"], s["tasks"], s["errors"], s["certified"] or s["verified"],
+                 _num(s["ratio_min"]), _num(s["ratio_median"]), _num(s["ratio_max"]),
+                 _num(s["mean_seconds"], ".3f")] for s in summary]
+        head = (f"{report.completed} tasks run ({report.backend}), {report.skipped} already done, "
+                f"{report.errors} errors, {report.seconds:.1f} s -> {output}")
+        table = format_table(rows, ["group", "tasks", "errors", "certified", "ratio min", "median",
+                                    "max", "mean s"])
+        return head + "\n\n" + table
+    emit(args, data, text)
+    return 1 if report.errors else 0

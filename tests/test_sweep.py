@@ -1,0 +1,238 @@
+"""Sweeps: configuration expansion, resumable CSV output (with a real kill), local and Dask backends."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from teamgames.errors import FormatError
+from teamgames.sweep import (
+    SWEEP_COLUMNS,
+    SweepTask,
+    load_sweep_config,
+    parse_sweep_config,
+    read_sweep,
+    run_sweep,
+    summarize_sweep,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def placeholder_task(task: SweepTask) -> dict:
+    """A stand-in for the solvers: a value computable by hand from the task's parameters."""
+    p = task.params
+    if p.get("fail"):
+        raise ValueError("boom\nsecond line")
+    v = float(p.get("seed", 0)) + 1.0
+    return {"cor_value": 2 * v, "dec_value": v, "ratio": 2.0, "cor_status": "optimal",
+            "dec_status": "optimal"}
+
+
+def _tasks(n: int) -> list[SweepTask]:
+    return [SweepTask(f"t{i}", "random", {"states": 1, "team_actions": [2], "adversary_actions": 2,
+                                          "gamma": 0.5, "seed": i}) for i in range(n)]
+
+
+def _csv_ids(path: Path) -> list[str]:
+    with open(path, newline="", encoding="utf-8") as f:
+        recs = list(csv.reader(f))
+    assert tuple(recs[0]) == SWEEP_COLUMNS
+    return [r[0] for r in recs[1:]]
+
+
+# ---------------------------------------------------------------------------------- configuration
+
+
+def test_config_expands_the_product_of_its_lists():
+    cfg = parse_sweep_config({
+        "solvers": ["correlated"],
+        "family": [{"family": "chain", "m": [2, 3], "n": [3, 4], "k": [2, 3], "gamma": ["1/2", 0.9]}],
+        "random": [{"states": [2, 3], "members": [2, 3], "actions": [2], "adversary_actions": 2,
+                    "seeds": 4}],
+    })
+    kinds = [t.kind for t in cfg.tasks]
+    assert kinds.count("family") == 2 * 2 * 2 * 2
+    assert kinds.count("random") == 2 * 2 * 1 * 4
+    assert len({t.task_id for t in cfg.tasks}) == len(cfg.tasks)
+    r = [t for t in cfg.tasks if t.kind == "random"]
+    assert {tuple(t.params["team_actions"]) for t in r} == {(2, 2), (2, 2, 2)}
+    assert sorted({t.params["seed"] for t in r}) == [0, 1, 2, 3]
+    assert all(t.params["solvers"] == ["correlated"] for t in cfg.tasks)
+
+
+def test_toml_and_json_configs_agree(tmp_path):
+    toml = tmp_path / "s.toml"
+    toml.write_text(textwrap.dedent("""
+        name = "demo"
+        tol = 1e-7
+        [[random]]
+        states = 3
+        team_actions = [[2, 2], [3, 2]]
+        adversary_actions = [2, 3]
+        seeds = [5, 9]
+        successors = 2
+    """))
+    js = tmp_path / "s.json"
+    js.write_text(json.dumps({"name": "demo", "tol": 1e-7, "random": [{
+        "states": 3, "team_actions": [[2, 2], [3, 2]], "adversary_actions": [2, 3], "seeds": [5, 9],
+        "successors": 2}]}))
+    a, b = load_sweep_config(toml), load_sweep_config(js)
+    assert [t.task_id for t in a.tasks] == [t.task_id for t in b.tasks]
+    assert len(a.tasks) == 8 and a.tol == 1e-7 and a.name == "demo"
+
+
+@pytest.mark.parametrize("bad, where", [
+    ({"family": [{"m": 2, "n": 3, "k": 2, "colour": 1}]}, "colour"),
+    ({"family": [{"m": 2, "n": 1, "k": 2}]}, "family[0].n[0]"),
+    ({"family": [{"m": 2, "n": 3, "k": 2, "gamma": 1}]}, "family[0].gamma[0]"),
+    ({"family": [{"m": 2, "n": 3}]}, "'k'"),
+    ({"random": [{"states": 2, "team_actions": [2], "adversary_actions": 2}]}, "'seeds'"),
+    ({"random": [{"states": 2, "team_actions": [2], "adversary_actions": 2, "seeds": 1,
+                  "successors": 3}]}, "successors"),
+    ({"solvers": ["nash"], "family": [{"m": 2, "n": 3, "k": 2}]}, "solvers[0]"),
+    ({"family": [{"m": 2, "n": 3, "k": 2}, {"m": 2, "n": 3, "k": 2}]}, "twice"),
+    ({}, "no tasks"),
+    ({"format": "other/1", "family": [{"m": 2, "n": 3, "k": 2}]}, "format"),
+])
+def test_bad_configs_are_refused_naming_the_key(bad, where):
+    with pytest.raises(FormatError, match=None) as info:
+        parse_sweep_config(bad)
+    assert where in str(info.value) and "\n" not in str(info.value)
+
+
+def test_unreadable_config_is_a_format_error(tmp_path):
+    p = tmp_path / "x.toml"
+    p.write_text("[[random]\n")
+    with pytest.raises(FormatError, match="x.toml"):
+        load_sweep_config(p)
+
+
+# ------------------------------------------------------------------------------- output & resume
+
+
+def test_serial_run_writes_one_row_per_task_and_resumes(tmp_path):
+    out = tmp_path / "s.csv"
+    tasks = _tasks(5)
+    rep = run_sweep(tasks[:3], out, n_jobs=1, task_function=placeholder_task)
+    assert (rep.completed, rep.skipped, rep.backend) == (3, 0, "serial")
+    rep = run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
+    assert (rep.completed, rep.skipped) == (2, 3)
+    assert sorted(_csv_ids(out)) == sorted(t.task_id for t in tasks)
+    rows = read_sweep(out)
+    assert {r["task_id"]: r["dec_value"] for r in rows} == {f"t{i}": i + 1.0 for i in range(5)}
+    assert all(r["gamma"] == 0.5 and r["team_actions"] == "2" for r in rows)
+
+
+def test_partial_last_line_is_repaired_before_appending(tmp_path):
+    out = tmp_path / "s.csv"
+    tasks = _tasks(4)
+    run_sweep(tasks[:2], out, n_jobs=1, task_function=placeholder_task)
+    with open(out, "a", encoding="utf-8") as f:
+        f.write("t2,random,,,,0.5,1,2")  # a row cut by a kill, no newline
+    assert [r["task_id"] for r in read_sweep(out)] == ["t0", "t1"]  # readers ignore it
+    rep = run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
+    assert rep.completed == 2
+    assert sorted(_csv_ids(out)) == ["t0", "t1", "t2", "t3"]
+
+
+def test_a_failing_task_is_recorded_on_one_line_and_not_rerun(tmp_path):
+    out = tmp_path / "s.csv"
+    tasks = _tasks(2) + [SweepTask("bad", "random", {"fail": True})]
+    rep = run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
+    assert rep.errors == 1
+    rows = {r["task_id"]: r for r in read_sweep(out)}
+    assert rows["bad"]["error"] == "ValueError: boom second line"
+    assert run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task).completed == 0
+
+
+def test_foreign_csv_is_refused(tmp_path):
+    out = tmp_path / "s.csv"
+    out.write_text("a,b\n1,2\n")
+    with pytest.raises(FormatError, match="header"):
+        run_sweep(_tasks(1), out, n_jobs=1, task_function=placeholder_task)
+
+
+def test_summary_groups_rows():
+    rows = [{"kind": "random", "states": 1, "team_actions": "2", "adversary_actions": 2, "successors": None,
+             "ratio": r, "seconds": 1.0, "error": "", "cor_status": "optimal", "dec_status": "optimal"}
+            for r in (1.0, 3.0, 2.0)]
+    (s,) = summarize_sweep(rows)
+    assert (s["tasks"], s["ratio_min"], s["ratio_median"], s["ratio_max"], s["certified"]) == (3, 1.0, 2.0, 3.0, 3)
+
+
+def test_process_backend_matches_serial(tmp_path):
+    tasks = _tasks(6)
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    run_sweep(tasks, a, n_jobs=1, task_function=placeholder_task)
+    rep = run_sweep(tasks, b, n_jobs=2, task_function=placeholder_task)
+    assert rep.backend == "processes"
+    key = ("task_id", "cor_value", "dec_value", "ratio")
+
+    def vals(p):
+        return sorted(tuple(r[k] for k in key) for r in read_sweep(p))
+    assert vals(a) == vals(b)
+    assert len({r["worker"] for r in read_sweep(b)} - {r["worker"] for r in read_sweep(a)}) >= 1
+
+
+_KILL_SCRIPT = """
+import sys, time
+sys.path.insert(0, {repo!r})
+from teamgames.sweep import SweepTask, run_sweep
+
+def slow(task):
+    time.sleep(0.05)
+    return {{"cor_value": float(task.params["seed"]), "cor_status": "optimal"}}
+
+tasks = [SweepTask(f"t{{i}}", "random", {{"seed": i}}) for i in range({n})]
+run_sweep(tasks, sys.argv[1], n_jobs=2, task_function=slow)
+"""
+
+
+def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
+    n = 60
+    script = tmp_path / "run.py"
+    script.write_text(_KILL_SCRIPT.format(repo=str(REPO), n=n))
+    out = tmp_path / "s.csv"
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], start_new_session=True)
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline:
+            if out.exists() and out.read_text().count("\n") >= 11:
+                break
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its worker processes
+    finally:
+        proc.wait(timeout=30)
+    first = _csv_ids(out)
+    assert 10 <= len(first) < n, "the kill must land mid-sweep"
+    with open(out, "a", encoding="utf-8") as f:  # and as if it had cut a row in half
+        f.write("t59,random,,,")
+    subprocess.run([sys.executable, str(script), str(out)], check=True, timeout=120)
+    ids = _csv_ids(out)
+    assert sorted(ids) == sorted(f"t{i}" for i in range(n))
+    assert ids[: len(first)] == first  # rows written before the kill are kept as they were
+    assert {r["task_id"]: r["cor_value"] for r in read_sweep(out)} == {f"t{i}": float(i) for i in range(n)}
+
+
+def test_dask_local_cluster_backend(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    out = tmp_path / "s.csv"
+    tasks = _tasks(8)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        rep = run_sweep(tasks[:5], out, scheduler=cluster.scheduler_address, task_function=placeholder_task)
+        assert (rep.backend, rep.completed) == ("dask", 5)
+        with distributed.Client(cluster) as client:  # a Client object works too, and resumes
+            rep = run_sweep(tasks, out, scheduler=client, task_function=placeholder_task)
+        assert (rep.completed, rep.skipped) == (3, 5)
+    assert sorted(_csv_ids(out)) == sorted(t.task_id for t in tasks)
