@@ -1,0 +1,89 @@
+"""``teamgames plot SWEEP.csv|RUN.json ... -o FIG.png``: the standard figures of sweeps and learning runs."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import add_format_option, emit
+
+__all__ = ["add_parser", "run", "SWEEP_FIGURES"]
+
+#: Figures drawn from sweep CSV files (see :func:`teamgames.plot.sweep_figures`).
+SWEEP_FIGURES = ("ratio-vs-gamma", "ratio-distribution", "value-intervals", "solve-time")
+
+
+def add_parser(sub: Any) -> None:
+    """Register the ``plot`` command."""
+    p = sub.add_parser(
+        "plot",
+        help="draw the standard figures of sweep CSV files or learning run files",
+        description=(
+            "Draw a figure from sweep results (CSV files written by 'teamgames sweep') or from "
+            "learning runs (teamgames.run/1 JSON files written by 'teamgames learn'). Several sweep "
+            "files are pooled; several runs are overlaid. With --figure all, one file per figure is "
+            "written, named FIG-<figure>.<suffix>."),
+    )
+    p.add_argument("inputs", nargs="+", metavar="SWEEP.csv|RUN.json", help="sweep or run files")
+    p.add_argument("-o", "--output", required=True, metavar="FIG",
+                   help="figure file; the suffix (.png, .svg, .pdf) sets the format")
+    p.add_argument("--figure", default=None, choices=(*SWEEP_FIGURES, "learning-curve", "all"),
+                   help="which figure (default: the first the data support; learning-curve for runs)")
+    p.add_argument("--dpi", type=int, default=120, help="resolution of raster formats (default: 120)")
+    add_format_option(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Draw and save the figure(s); report the files written."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    from .. import plot
+    from ..errors import FormatError
+    from ..sweep import read_sweep
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise FormatError(f"--output: {out.name!r} needs a .png, .svg or .pdf suffix")
+    csvs = [p for p in args.inputs if p.lower().endswith(".csv")]
+    runs = [p for p in args.inputs if not p.lower().endswith(".csv")]
+    if csvs and runs:
+        raise FormatError("inputs: give sweep CSV files or run JSON files, not both")
+    figures: dict[str, Any] = {}
+    if runs:
+        if args.figure not in (None, "learning-curve"):
+            raise FormatError(f"--figure {args.figure}: run files give the learning-curve figure only")
+        from ..io import read_json_file
+
+        data = [read_json_file(p, what="run") for p in runs]
+        figures["learning-curve"] = plot.learning_curves(data, labels=[Path(p).stem for p in runs])
+    else:
+        if args.figure == "learning-curve":
+            raise FormatError("--figure learning-curve: needs run JSON files, not sweep CSV files")
+        rows = [r for p in csvs for r in read_sweep(p)]
+        if not rows:
+            raise FormatError(f"{csvs[0]}: the sweep file has no rows")
+        available = plot.sweep_figures(rows)
+        if not available:
+            raise FormatError("inputs: the rows support no figure (no solver values or ratios)")
+        if args.figure == "all":
+            figures = available
+        elif args.figure is None:
+            name = next(iter(available))
+            figures = {name: available[name]}
+        elif args.figure in available:
+            figures = {args.figure: available[args.figure]}
+        else:
+            raise FormatError(f"--figure {args.figure}: the rows do not support it "
+                              f"(available: {', '.join(available)})")
+    written = []
+    for name, fig in figures.items():
+        path = out if len(figures) == 1 else out.with_name(f"{out.stem}-{name}{out.suffix}")
+        plot.save_figure(fig, path, dpi=args.dpi)
+        written.append({"figure": name, "file": str(path)})
+    emit(args, {"figures": written}, lambda: "\n".join(f"{w['figure']}: {w['file']}" for w in written))
+    return 0

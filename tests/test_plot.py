@@ -1,0 +1,98 @@
+"""Figures: reference curves, labelled axes and legends, and the ``teamgames plot`` command."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from teamgames import plot
+from teamgames.cli import main
+from teamgames.sweep import SweepTask, run_sweep
+
+
+def _random_rows(n: int = 6) -> list[dict]:
+    return [{"kind": "random", "states": 2, "team_actions": "2x2" if s % 2 else "2x2x2",
+             "adversary_actions": 2, "successors": None, "seed": s, "ratio": 1.0 + 0.1 * s,
+             "cor_value": 1.0 + s, "cor_lower": 0.9 + s, "cor_upper": 1.1 + s, "dec_value": 0.8,
+             "dec_lower": 0.8, "dec_upper": 0.8, "cor_seconds": 0.01, "dec_seconds": 0.2}
+            for s in range(n)]
+
+
+def _family_rows() -> list[dict]:
+    return [{"kind": "family", "family": "chain", "m": m, "n": 3, "k": 2, "gamma": g,
+             "ratio": plot.chain_closed_form_ratio(m, 3, 2, g)} for m in (2, 3) for g in (0.2, 0.5, 0.8)]
+
+
+def test_closed_form_and_bounds_agree_with_the_paper_at_known_points():
+    # gamma = 0: the chain is decided at once and the ratio is (m^(n-1) / m)^k = m^(k(n-2))
+    assert plot.chain_closed_form_ratio(3, 4, 2, 0.0) == pytest.approx(3.0 ** 4)
+    assert plot.chain_lower_bound(3, 4, 2, 0.0) == pytest.approx(3.0 ** 4)
+    assert plot.normal_form_bound(3, 4) == 9.0
+    # the lower bound is below the closed form everywhere (Appendix A.2's inequality)
+    for g in np.linspace(0, 0.99, 23):
+        for m, n, k in ((2, 3, 2), (3, 4, 3), (2, 2, 1)):
+            assert plot.chain_lower_bound(m, n, k, g) <= plot.chain_closed_form_ratio(m, n, k, g) + 1e-12
+
+
+def _check_labelled(fig: Figure) -> None:
+    ax = fig.axes[0]
+    assert ax.get_xlabel() and ax.get_ylabel() and ax.get_title()
+    assert "(" in ax.get_xlabel() or "(" in ax.get_ylabel()  # a unit in parentheses
+    legend = ax.get_legend()
+    assert legend is not None and legend.get_texts()
+
+
+def test_ratio_vs_gamma_draws_data_and_reference_lines():
+    fig = plot.ratio_vs_gamma(_family_rows())
+    _check_labelled(fig)
+    ax = fig.axes[0]
+    horizontal = {round(float(line.get_ydata()[0]), 9) for line in ax.get_lines()
+                  if len(set(np.asarray(line.get_ydata(), float))) == 1}
+    assert {2.0, 3.0} <= horizontal  # m^(n-2) for m = 2 and 3, n = 3
+    texts = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert "lower bound" in texts and "normal-form bound" in texts and "closed form" in texts
+    assert ax.get_yscale() == "log"
+
+
+@pytest.mark.parametrize("fn", [plot.value_intervals, plot.solve_time_vs_size, plot.ratio_distribution])
+def test_sweep_figures_are_labelled(fn):
+    _check_labelled(fn(_random_rows()))
+
+
+def test_figures_refuse_rows_without_data():
+    with pytest.raises(ValueError, match="ratio_vs_gamma"):
+        plot.ratio_vs_gamma(_random_rows())
+    assert set(plot.sweep_figures(_random_rows())) == {"ratio-distribution", "value-intervals", "solve-time"}
+
+
+def test_draws_on_given_axes():
+    fig = Figure()
+    ax1, ax2 = fig.subplots(1, 2)
+    assert plot.ratio_distribution(_random_rows(), ax=ax2) is fig
+    assert ax2.get_ylabel() and not ax1.get_ylabel()
+
+
+def _fake(task):
+    s = task.params["seed"]
+    return {"cor_value": 2.0 + s, "cor_lower": 2.0 + s, "cor_upper": 2.0 + s, "cor_status": "optimal",
+            "cor_seconds": 0.01, "dec_value": 1.0, "dec_lower": 1.0, "dec_upper": 1.0,
+            "dec_status": "optimal", "dec_seconds": 0.02, "ratio": 2.0 + s}
+
+
+def test_plot_command_writes_figures(tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    tasks = [SweepTask(f"t{s}", "random", {"states": 2, "team_actions": [2, 2], "adversary_actions": 2,
+                                           "gamma": 0.9, "seed": s}) for s in range(4)]
+    run_sweep(tasks, csv, n_jobs=1, task_function=_fake)
+    out = tmp_path / "fig.png"
+    assert main(["plot", str(csv), "-o", str(out), "--figure", "ratio-distribution"]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    assert main(["plot", str(csv), "-o", str(tmp_path / "all.svg"), "--figure", "all"]) == 0
+    assert {p.name for p in tmp_path.glob("all-*.svg")} == {
+        "all-ratio-distribution.svg", "all-value-intervals.svg", "all-solve-time.svg"}
+    capsys.readouterr()
+    assert main(["plot", str(csv), "-o", str(out), "--figure", "ratio-vs-gamma"]) == 2
+    assert main(["plot", str(csv), "-o", str(tmp_path / "x.txt")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 2 and "ratio-vs-gamma" in err
