@@ -39,6 +39,7 @@ __all__ = [
     "solve_time_vs_size",
     "ratio_distribution",
     "sweep_figures",
+    "learning_curves",
     "save_figure",
 ]
 
@@ -295,4 +296,63 @@ def save_figure(fig: Figure, path: Any, *, dpi: int = 120) -> None:
     fig.savefig(path, dpi=dpi)
 
 
-# Learning curves (``teamgames.learning`` run files) are drawn by the functions below.
+# ------------------------------------------------------------------------------ learning curves
+
+
+def _run_dict(run: Any) -> Mapping[str, Any]:
+    if hasattr(run, "to_json"):  # a teamgames.learning LearningResult
+        run = run.to_json()
+    if not isinstance(run, Mapping) or run.get("format") != "teamgames.run/1":
+        raise ValueError("learning_curves: expected teamgames.run/1 objects (a run file or a LearningResult)")
+    curve = run.get("curve")
+    if not isinstance(curve, Mapping) or "steps" not in curve or "worst_case_value" not in curve:
+        raise ValueError("learning_curves: the run has no curve.steps / curve.worst_case_value")
+    if len(curve["steps"]) != len(curve["worst_case_value"]):
+        raise ValueError("learning_curves: curve.steps and curve.worst_case_value differ in length")
+    return run
+
+
+def learning_curves(runs: Sequence[Any], *, labels: Sequence[str] | None = None,
+                    ax: Axes | None = None) -> Figure:
+    """Worst-case value of the learned team policy against training steps, with ``E_cor`` and ``E_dec``.
+
+    Parameters
+    ----------
+    runs
+        ``teamgames.run/1`` objects (the JSON of a run file, keys ``curve.steps`` and
+        ``curve.worst_case_value``, optional ``e_cor``, ``e_dec``, ``learner``, ``adversary``) or
+        :class:`teamgames.learning.LearningResult` objects.
+    labels
+        One legend label per run (default: learner and adversary).
+    ax
+        Axes to draw on; a new figure if None.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The curves and, once per distinct value, the horizontal lines of the runs' ``E_cor``
+        (dashed) and ``E_dec`` (dotted): the values a learner of joint (signal) policies and of
+        product policies can reach at best.
+    """
+    data = [_run_dict(r) for r in runs]
+    if not data:
+        raise ValueError("learning_curves: no runs")
+    if labels is not None and len(labels) != len(data):
+        raise ValueError("learning_curves: one label per run")
+    fig, ax = _axes(ax)
+    refs: dict[tuple[str, float], None] = {}
+    for i, run in enumerate(data):
+        name = labels[i] if labels is not None else f"{run.get('learner', 'run')} vs {run.get('adversary', '?')}"
+        ax.plot(run["curve"]["steps"], run["curve"]["worst_case_value"], "-", color=f"C{i % 10}",
+                label=f"{name}: worst-case value")
+        for key in ("e_cor", "e_dec"):
+            if _finite(run.get(key)):
+                refs.setdefault((key, round(float(run[key]), 12)), None)
+    for key, v in refs:
+        ax.axhline(v, color="k", lw=1, ls="--" if key == "e_cor" else ":",
+                   label=(r"$E_{cor}$" if key == "e_cor" else r"$E_{dec}$") + f" = {v:.4g}")
+    ax.set_xlabel("training steps (environment steps; policy-gradient iterations)")
+    ax.set_ylabel("worst-case value of the team policy (expected discounted team reward)")
+    ax.set_title("Learning curves against a best-responding adversary")
+    _legend(ax)
+    return fig

@@ -96,3 +96,28 @@ def test_plot_command_writes_figures(tmp_path, capsys):
     assert main(["plot", str(csv), "-o", str(tmp_path / "x.txt")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 2 and "ratio-vs-gamma" in err
+
+
+def _run(values, learner="q"):
+    return {"format": "teamgames.run/1", "learner": learner, "adversary": "best-response",
+            "e_cor": 0.75, "e_dec": 0.5, "curve": {"steps": list(range(0, 10 * len(values), 10)),
+                                                    "worst_case_value": values}}
+
+
+def test_learning_curves_draw_runs_and_equilibrium_lines(tmp_path):
+    fig = plot.learning_curves([_run([0.1, 0.4, 0.7]), _run([0.2, 0.45], "pg")])
+    _check_labelled(fig)
+    ax = fig.axes[0]
+    ys = sorted(float(line.get_ydata()[0]) for line in ax.get_lines()
+                if len(set(np.asarray(line.get_ydata(), float))) == 1)
+    assert ys == [0.5, 0.75]  # E_dec and E_cor drawn once each
+    with pytest.raises(ValueError, match="curve"):
+        plot.learning_curves([{"format": "teamgames.run/1"}])
+    import json
+    files = []
+    for i, r in enumerate((_run([0.1, 0.3]), _run([0.2, 0.6], "pg"))):
+        p = tmp_path / f"run{i}.json"
+        p.write_text(json.dumps(r))
+        files.append(str(p))
+    assert main(["plot", *files, "-o", str(tmp_path / "curve.png")]) == 0
+    assert (tmp_path / "curve.png").stat().st_size > 1000
