@@ -70,7 +70,7 @@ def _as_distributions(values: Any, *, what: str, shape: tuple[int, ...] | None =
         idx = np.argwhere(neg)[0].tolist()
         raise PolicyValidationError(f"{what}{idx}: probability {arr[tuple(idx)]!r} outside [0, 1]")
     if exact is not None:
-        sums = exact.sum(axis=-1)
+        sums = np.asarray(exact.sum(axis=-1), dtype=object)  # 0-d for a single distribution
         for idx in np.ndindex(sums.shape):
             if sums[idx] != 1:
                 raise PolicyValidationError(
