@@ -57,7 +57,9 @@ __all__ = [
     "team_best_response_value",
     "adversary_mdp",
     "team_mdp",
+    "pair_chain",
     "solve_mdp",
+    "evaluate_chain",
     "DENSE_TRANSITION_LIMIT",
     "DENSE_SOLVE_LIMIT",
 ]
@@ -221,6 +223,30 @@ def team_mdp(game: TeamGame, y: NDArray[np.float64]) -> tuple[NDArray[np.float64
     A = sp.csr_array((data.reshape(-1), cols.reshape(-1), np.arange(0, S * J * B + 1, B)),
                      shape=(S * J, S * J * B))
     return r, sp.csr_array(A @ game.transition_matrix)
+
+
+def pair_chain(game: TeamGame, pi: NDArray[np.float64], y: NDArray[np.float64]
+               ) -> tuple[NDArray[np.float64], MDPTransition]:
+    """The Markov reward process of the joint team policy ``pi`` (S, J) against ``y`` (S, B).
+
+    Returns ``(r, P)``: ``r(s) = sum_{j,b} pi(j|s) y(b|s) r(s, j, b)`` and ``P`` dense ``(S, S)`` or
+    a ``csr_array`` with ``P(s'|s) = sum_{j,b} pi(j|s) y(b|s) P(s'|s, j, b)``.
+    """
+    S, J, B = game.n_states, game.n_joint, game.adversary_actions
+    w = pi[:, :, None] * y[:, None, :]                       # (S, J, B)
+    r = np.einsum("sjb,sjb->s", w, game.reward_matrix)
+    dense = _dense_transition(game)
+    if dense is not None:
+        return r, np.einsum("sjb,sjbt->st", w, dense)
+    A = sp.csr_array((w.reshape(-1), np.arange(S * J * B), np.arange(0, S * J * B + 1, J * B)),
+                     shape=(S, S * J * B))
+    return r, sp.csr_array(A @ game.transition_matrix)
+
+
+def evaluate_chain(r: NDArray[np.float64], P: MDPTransition, gamma: float,
+                   x0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Solve ``V = r + gamma P V`` for a Markov reward process (dense LU or a sparse solver)."""
+    return _solve_chain(P, r, float(gamma), x0)
 
 
 # ---------------------------------------------------------------------------- linear solves
@@ -479,14 +505,7 @@ def policy_pair_value(game: TeamGame, team_policy: TeamPolicy, adversary_policy:
         _require_exact(game, "the team policy", team_policy.is_exact)
         _require_exact(game, "the adversary policy", adversary_policy.exact_probs is not None)
     S = game.n_states
-    r_pi, P_pi = adversary_mdp(game, pi)
-    r = np.einsum("sb,sb->s", y, r_pi)
-    if isinstance(P_pi, np.ndarray):
-        Pm: MDPTransition = np.einsum("sb,sbt->st", y, P_pi)
-    else:
-        B = game.adversary_actions
-        A = sp.csr_array((y.reshape(-1), np.arange(S * B), np.arange(0, S * B + 1, B)), shape=(S, S * B))
-        Pm = sp.csr_array(A @ P_pi)
+    r, Pm = pair_chain(game, pi, y)
     V = _solve_chain(Pm, r, game.discount)
     residual = float(np.max(np.abs(r + game.discount * _apply(Pm, V) - V))) if S else 0.0
     ex_val: Fraction | None = None
