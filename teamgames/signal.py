@@ -1,0 +1,438 @@
+r"""Proposition 3 constructively: correlated play from a shared signal, finite signals, observed signals.
+
+Proposition 3 of the paper: if the team members share a signal ``z`` (drawn afresh every step,
+hidden from the adversary) with an atomless distribution, deterministic member policies
+``mu_i(s, z)`` realize any correlated team policy ``x(. | s)``.
+
+* :func:`interval_signal_policy` builds them: in state ``s`` cut ``[0, 1)`` at the cumulative sums
+  ``F_l = x(j_1 | s) + .. + x(j_l | s)`` of the joint actions in index order and let every member play
+  its part of ``j_l`` on ``[F_{l-1}, F_l)``.  The common refinement of the cuts of all states gives a
+  :class:`~teamgames.policy.SignalPolicy` whose levels are intervals of ``z ~ U[0, 1)``; its induced
+  joint distribution equals ``x`` exactly (in rationals), hence so does its worst-case value.
+* :func:`finite_signal_report`: with ``K`` equally likely levels the joint probabilities are multiples
+  of ``1/K``.  Largest-remainder rounding of ``x*`` changes every state's distribution by at most
+  ``floor(J_s / 2) / K`` in total variation (``J_s`` = support size), so with
+  ``Q* = r + gamma P V*`` the worst-case value drops by at most
+  ``max_s TV_s span(Q*_s) / (1 - gamma)``; nothing is lost when ``K x*`` is integral (``K`` a multiple
+  of the LCM of the denominators).  In the chain games the best ``K``-level value is the chain value
+  with agreement probability ``floor(K/m)/K`` (:func:`chain_signal_policy`).
+* :func:`observed_signal_value` and :func:`pure_maxmin_value`: an adversary that also observes ``z``
+  sees the pure joint action it selects, and the value collapses to the team's pure max-min value
+  ``V(s) = max_j min_b Q_V(s, j, b)`` (0 in the chain games when ``m >= 2``).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import exact as _exact
+from .errors import GameValidationError, PolicyValidationError, SolverError
+from .game import TeamGame
+from .policy import JointPolicy, SignalPolicy
+
+__all__ = [
+    "IntervalSignal",
+    "interval_signal_policy",
+    "round_to_levels",
+    "FiniteSignalReport",
+    "finite_signal_report",
+    "chain_signal_policy",
+    "PureMaxminResult",
+    "pure_maxmin_value",
+    "observed_signal_value",
+    "exact_q_values",
+]
+
+
+def _exact_rows_of(probs: Any) -> list[list[Fraction]]:
+    arr = np.asarray(probs, dtype=object)
+    out = []
+    for s in range(arr.shape[0]):
+        row = arr[s]
+        if all(isinstance(v, (Fraction, int)) and not isinstance(v, bool) for v in row):
+            out.append([Fraction(v) for v in row])
+        else:
+            out.append(_exact.rationalize_distribution(np.asarray(row, dtype=np.float64)))
+    return out
+
+
+def _policy_rows(policy: JointPolicy | Any) -> tuple[list[list[Fraction]], tuple[int, ...] | None]:
+    if isinstance(policy, JointPolicy):
+        probs = policy.exact_probs if policy.exact_probs is not None else policy.probs
+        return _exact_rows_of(probs), policy.team_actions
+    return _exact_rows_of(policy), None
+
+
+# ============================================================================ Proposition 3
+@dataclass(frozen=True, eq=False)
+class IntervalSignal:
+    """Deterministic member policies of ``z ~ U[0, 1)`` realizing a correlated policy.
+
+    Attributes
+    ----------
+    policy
+        The :class:`SignalPolicy`: level ``l`` is the interval ``[breakpoints[l], breakpoints[l+1])``,
+        its probability that interval's length (exact Fractions).
+    breakpoints
+        ``0 = t_0 < t_1 < .. < t_K = 1``, the common refinement of every state's cumulative sums.
+    """
+
+    policy: SignalPolicy
+    breakpoints: tuple[Fraction, ...]
+
+    def mu(self, state: int, z: Fraction | float) -> tuple[int, ...]:
+        """The members' actions ``(mu_1(s, z), .., mu_T(s, z))`` for a signal value ``z`` in ``[0, 1)``."""
+        if not 0 <= z < 1:
+            raise GameValidationError(f"z: {z!r} is outside [0, 1)")
+        if not 0 <= state < self.policy.n_states:
+            raise GameValidationError(f"state: {state} is out of range")
+        level = bisect.bisect_right(self.breakpoints, z) - 1
+        return tuple(int(a) for a in self.policy.actions[state, level])
+
+
+def interval_signal_policy(policy: JointPolicy, *, team_actions: Sequence[int] | None = None) -> IntervalSignal:
+    """Build Proposition 3's deterministic ``mu_i(s, z)`` for a correlated team policy.
+
+    Parameters
+    ----------
+    policy
+        A :class:`JointPolicy` (or an ``(S, J)`` array with ``team_actions``).  Float probabilities
+        are first rounded to exact distributions (:func:`teamgames.exact.rationalize_distribution`).
+    team_actions
+        The members' action counts when ``policy`` is an array.
+
+    Returns
+    -------
+    IntervalSignal
+        Whose ``policy.joint(exact=True)`` equals the (rational) policy exactly.
+
+    Examples
+    --------
+    >>> from fractions import Fraction as F
+    >>> x = JointPolicy.from_array([[F(1, 2), 0, 0, F(1, 2)]], [2, 2])
+    >>> sig = interval_signal_policy(x)
+    >>> sig.breakpoints, sig.mu(0, F(1, 4)), sig.mu(0, F(3, 4))
+    ((Fraction(0, 1), Fraction(1, 2), Fraction(1, 1)), (0, 0), (1, 1))
+    """
+    rows, t = _policy_rows(policy)
+    if t is None:
+        if team_actions is None:
+            raise PolicyValidationError("team_actions: needed when the policy is given as an array")
+        t = tuple(int(a) for a in team_actions)
+    n_joint = math.prod(t)
+    if any(len(r) != n_joint for r in rows):
+        raise PolicyValidationError(f"joint policy: rows must have {n_joint} entries")
+    cuts: set[Fraction] = {Fraction(0), Fraction(1)}
+    cums: list[list[Fraction]] = []
+    for row in rows:
+        acc, cum = Fraction(0), []
+        for p in row:
+            acc += p
+            cum.append(acc)
+            cuts.add(acc)
+        cums.append(cum)
+    bps = tuple(sorted(c for c in cuts if 0 <= c <= 1))
+    levels = [bps[i + 1] - bps[i] for i in range(len(bps) - 1)]
+    table = np.indices(t).reshape(len(t), -1).T
+    actions = np.zeros((len(rows), len(levels), len(t)), dtype=np.int64)
+    for s, cum in enumerate(cums):
+        for level, start in enumerate(bps[:-1]):
+            j = bisect.bisect_right(cum, start)  # first joint action whose interval ends after start
+            actions[s, level] = table[min(j, n_joint - 1)]
+    return IntervalSignal(SignalPolicy.from_arrays(levels, actions, t), bps)
+
+
+def round_to_levels(policy: JointPolicy | Any, levels: int, *,
+                    team_actions: Sequence[int] | None = None) -> tuple[SignalPolicy, tuple[Fraction, ...]]:
+    """Round a correlated policy to ``levels`` equally likely signal levels (largest remainder).
+
+    Returns
+    -------
+    (SignalPolicy, tuple of Fraction)
+        The ``K``-level policy (exact level probabilities ``1/K``) and, per state, the total variation
+        distance between its joint distribution and the input, at most ``floor(J_s/2)/K``.
+    """
+    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+        raise GameValidationError(f"levels: expected an integer >= 1, got {levels!r}")
+    rows, t = _policy_rows(policy)
+    if t is None:
+        if team_actions is None:
+            raise PolicyValidationError("team_actions: needed when the policy is given as an array")
+        t = tuple(int(a) for a in team_actions)
+    K = levels
+    table = np.indices(t).reshape(len(t), -1).T
+    actions = np.zeros((len(rows), K, len(t)), dtype=np.int64)
+    tvs = []
+    for s, row in enumerate(rows):
+        scaled = [p * K for p in row]
+        counts = [math.floor(v) for v in scaled]
+        rest = K - sum(counts)
+        order = sorted(range(len(row)), key=lambda j: (-(scaled[j] - counts[j]), j))
+        for j in order[:rest]:
+            counts[j] += 1
+        tvs.append(sum((abs(Fraction(c, K) - p) for c, p in zip(counts, row, strict=True)), Fraction(0)) / 2)
+        level = 0
+        for j, c in enumerate(counts):
+            for _ in range(c):
+                actions[s, level] = table[j]
+                level += 1
+    sig = SignalPolicy.from_arrays([Fraction(1, K)] * K, actions, t)
+    return sig, tuple(tvs)
+
+
+def exact_q_values(game: TeamGame, values: Sequence[Fraction]) -> NDArray[np.object_]:
+    """``r(s, j, b) + gamma sum_s' P(s' | s, j, b) V(s')`` in Fractions, shape ``(S, J, B)``."""
+    ex = game.exact
+    if ex is None:
+        raise GameValidationError("game: exact rational data are needed (build it from rationals)")
+    S, J, B = game.n_states, game.n_joint, game.adversary_actions
+    nxt = [Fraction(0)] * (S * J * B)
+    for r, c, v in zip(ex.transition_rows.tolist(), ex.transition_cols.tolist(), ex.transition_values, strict=True):
+        nxt[r] += v * values[c]
+    out = np.empty((S, J, B), dtype=object)
+    flat = out.reshape(-1)
+    rew = ex.reward.reshape(-1)
+    for i in range(S * J * B):
+        flat[i] = rew[i] + ex.discount * nxt[i]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class FiniteSignalReport:
+    """How well ``K`` equally likely signal levels reproduce an optimal correlated policy.
+
+    Attributes
+    ----------
+    levels
+        ``K``.
+    policy
+        The rounded :class:`SignalPolicy`.
+    tv
+        Per state, the total variation distance to the optimal correlated policy.
+    tv_bound
+        Per state, the a-priori bound ``min(1, floor(J_s/2)/K)``.
+    eps
+        ``max_s tv_s * span_s``, ``span_s = max_b (max_j Q*(s,j,b) - min_j Q*(s,j,b))``.
+    loss_bound
+        ``eps / (1 - gamma)``: the certified bound on ``E_cor - value``.
+    value, exact_value
+        The rounded policy's worst-case value (float, and exact when the game is rational).
+    e_cor
+        The correlated value it is compared with.
+    lossless_levels
+        The LCM of the denominators of the optimal policy: ``K`` multiples of it lose nothing.
+    """
+
+    levels: int
+    policy: SignalPolicy
+    tv: tuple[Fraction, ...]
+    tv_bound: tuple[Fraction, ...]
+    eps: float
+    loss_bound: float
+    value: float
+    exact_value: Fraction | None
+    e_cor: float
+    lossless_levels: int
+
+    @property
+    def bound_holds(self) -> bool:
+        """``value >= e_cor - loss_bound`` (up to 1e-9 rounding slack) and every ``tv <= tv_bound``."""
+        return (self.value >= self.e_cor - self.loss_bound - 1e-9
+                and all(a <= b for a, b in zip(self.tv, self.tv_bound, strict=True)))
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "levels": self.levels, "max_tv": float(max(self.tv)), "max_tv_bound": float(max(self.tv_bound)),
+            "eps": self.eps, "loss_bound": self.loss_bound, "value": self.value,
+            "exact_value": None if self.exact_value is None else str(self.exact_value),
+            "e_cor": self.e_cor, "loss": self.e_cor - self.value, "lossless_levels": self.lossless_levels,
+            "bound_holds": self.bound_holds,
+        }
+
+
+def finite_signal_report(game: TeamGame, policy: JointPolicy, values: Sequence[float] | NDArray[np.float64],
+                         levels: int, *, e_cor: float | None = None) -> FiniteSignalReport:
+    """Round an optimal correlated policy to ``levels`` levels and certify the value loss.
+
+    Parameters
+    ----------
+    game
+        The game.
+    policy
+        An optimal correlated policy ``x*``.
+    values
+        Its per-state values ``V*`` (``E_cor`` per state).
+    levels
+        ``K``.
+    e_cor
+        The correlated value at the initial distribution (default ``p0 . V*``).
+    """
+    from .evaluate import worst_case_value
+
+    sig, tv = round_to_levels(policy, levels)
+    rows, _ = _policy_rows(policy)
+    V = np.asarray(values, dtype=np.float64)
+    Q = game.q_values(V)
+    span = (Q.max(axis=1) - Q.min(axis=1)).max(axis=1)  # per state: max over b of the spread over j
+    eps = float(max(float(t) * float(sp) for t, sp in zip(tv, span, strict=True)))
+    gamma = game.discount
+    bound = tuple(min(Fraction(1), Fraction(sum(1 for p in r if p) // 2, levels)) for r in rows)
+    exact = game.exact is not None
+    wc = worst_case_value(game, sig, exact=exact)
+    lcm = 1
+    for r in rows:
+        for p in r:
+            lcm = math.lcm(lcm, Fraction(p).denominator)
+    ec = float(np.dot(game.initial, V)) if e_cor is None else float(e_cor)
+    return FiniteSignalReport(levels, sig, tv, bound, eps, eps / (1 - gamma), float(wc.value), wc.exact,
+                              ec, lcm)
+
+
+def chain_signal_policy(m: int, n: int, k: int, levels: int) -> SignalPolicy:
+    """The best ``K``-level signal policy of the chain game: ``floor(K/m)`` or more levels per agreement.
+
+    Level ``l`` plays the agreement joint action ``(l mod m, .., l mod m)`` in every state, so each
+    adversary action agrees with at least ``floor(K/m)`` of the ``K`` levels.
+    """
+    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+        raise GameValidationError(f"levels: expected an integer >= 1, got {levels!r}")
+    t = n - 1
+    acts = np.zeros((k, levels, t), dtype=np.int64)
+    for lvl in range(levels):
+        acts[:, lvl, :] = lvl % m
+    return SignalPolicy.from_arrays([Fraction(1, levels)] * levels, acts, [m] * t)
+
+
+# ============================================================================ observed signal
+@dataclass(frozen=True, eq=False)
+class PureMaxminResult:
+    """The team's pure max-min value (team commits to a pure joint action the adversary sees).
+
+    Attributes
+    ----------
+    value, values
+        At the initial distribution and per state (floats).
+    exact, exact_values
+        Exact rationals when the game is rational.
+    policy
+        The optimal deterministic joint policy (flat joint action per state).
+    iterations
+        Strategy-iteration steps.
+    """
+
+    value: float
+    values: NDArray[np.float64]
+    exact: Fraction | None
+    exact_values: tuple[Fraction, ...] | None
+    policy: NDArray[np.int64]
+    iterations: int
+
+
+def _one_hot(game: TeamGame, pol: NDArray[np.int64]) -> JointPolicy:
+    out = np.empty((game.n_states, game.n_joint), dtype=object)
+    out[...] = Fraction(0)
+    for s, j in enumerate(pol.tolist()):
+        out[s, j] = Fraction(1)
+    return JointPolicy.from_array(out, game.team_actions)
+
+
+def pure_maxmin_value(game: TeamGame, *, exact: bool | None = None, max_iter: int = 1000) -> PureMaxminResult:
+    """Solve ``V(s) = max_j min_b [r(s,j,b) + gamma P(.|s,j,b) V]`` by strategy iteration for the team.
+
+    This is the value when the adversary observes the shared signal: every level's pure joint action
+    is revealed to it.  The team improves its deterministic policy while some state has a joint action
+    whose worst-case stage payoff against the current values beats them (strictly, in Fractions for
+    a rational game); the final values satisfy the pure Bellman optimality equation, which proves them.
+    """
+    from .evaluate import worst_case_value
+
+    use_exact = game.exact is not None if exact is None else bool(exact)
+    if use_exact and game.exact is None:
+        raise GameValidationError("game: exact=True needs a rational game")
+    pol = np.argmax(game.reward_matrix.min(axis=2), axis=1).astype(np.int64)
+    for it in range(1, max_iter + 1):
+        wc = worst_case_value(game, _one_hot(game, pol), exact=use_exact)
+        if use_exact:
+            assert wc.exact_values is not None
+            W = wc.exact_values
+            Q = exact_q_values(game, W)
+            stage = np.array([[min(Q[s, j]) for j in range(game.n_joint)] for s in range(game.n_states)],
+                             dtype=object)
+            better = [s for s in range(game.n_states) if max(stage[s]) > W[s]]
+            if not better:
+                return PureMaxminResult(float(wc.value), np.asarray(wc.values, dtype=np.float64), wc.exact,
+                                        W, pol, it)
+            for s in better:
+                pol[s] = int(max(range(game.n_joint), key=lambda j, s=s: stage[s, j]))
+        else:
+            Qf = game.q_values(wc.values).min(axis=2)
+            thresh = 1e-11 * max(1.0, float(np.abs(wc.values).max()))
+            cand = Qf.argmax(axis=1)
+            better_mask = Qf[np.arange(game.n_states), cand] > wc.values + thresh
+            if not better_mask.any():
+                return PureMaxminResult(float(wc.value), np.asarray(wc.values), None, None, pol, it)
+            pol = np.where(better_mask, cand, pol).astype(np.int64)
+    raise SolverError(f"pure max-min strategy iteration did not terminate in {max_iter} steps")
+
+
+def observed_signal_value(game: TeamGame, policy: SignalPolicy) -> tuple[float, Fraction | None]:
+    """Worst-case value of a signal policy against an adversary that observes the signal level.
+
+    The adversary's MDP has states ``(s, l)``: at ``(s, l)`` it sees the pure joint action
+    ``actions[s, l]`` and picks ``b``; the next state ``s'`` is drawn from ``P`` and the next level from
+    ``level_probs``.  The value at ``s`` is ``sum_l w_l W(s, l)``.  Exact for a rational game and
+    policy (:func:`teamgames.exact.solve_mdp_exact`), float otherwise.
+
+    Returns
+    -------
+    (float, Fraction or None)
+        The value at the initial distribution.
+    """
+    from .evaluate import solve_mdp
+
+    policy.check_fits(game)
+    S, B, K = game.n_states, game.adversary_actions, policy.n_levels
+    flat = np.ravel_multi_index(tuple(policy.actions[:, :, i] for i in range(game.n_members)),
+                                game.team_actions)  # (S, K)
+    if game.exact is not None and policy.exact_level_probs is not None:
+        ex = game.exact
+        w = [Fraction(v) for v in policy.exact_level_probs]
+        rows = ex.transition_row_lists(S * game.n_joint * B)
+        reward, trans = [], []
+        for s in range(S):
+            for lv in range(K):
+                j = int(flat[s, lv])
+                rr, tt = [], []
+                for b in range(B):
+                    rr.append(ex.reward[s, j, b])
+                    row: dict[int, Fraction] = {}
+                    for s2, p in rows[(s * game.n_joint + j) * B + b]:
+                        for l2 in range(K):
+                            if w[l2]:
+                                row[s2 * K + l2] = row.get(s2 * K + l2, Fraction(0)) + p * w[l2]
+                    tt.append(row)
+                reward.append(rr)
+                trans.append(tt)
+        sol = _exact.solve_mdp_exact(reward, trans, ex.discount, sense="min")
+        per_state = [sum((w[lv] * sol.values[s * K + lv] for lv in range(K)), Fraction(0)) for s in range(S)]
+        val = sum((p * v for p, v in zip(ex.initial, per_state, strict=True)), Fraction(0))
+        return float(val), val
+    wf = policy.level_probs
+    r = np.zeros((S * K, B))
+    P = np.zeros((S * K, B, S * K))
+    dense = game.transition_matrix.toarray().reshape(S, game.n_joint, B, S)
+    for s in range(S):
+        for lv in range(K):
+            j = int(flat[s, lv])
+            r[s * K + lv] = game.reward_matrix[s, j]
+            P[s * K + lv] = (dense[s, j][:, :, None] * wf[None, None, :]).reshape(B, S * K)
+    V, _, _, _ = solve_mdp(r, P, game.discount, sense="min")
+    per = (V.reshape(S, K) * wf[None, :]).sum(axis=1)
+    return float(np.dot(game.initial, per)), None
