@@ -501,8 +501,13 @@ def _row(task: SweepTask, result: Mapping[str, Any]) -> list[str]:
     return [_cell(merged.get(c)) for c in SWEEP_COLUMNS]
 
 
-def _open_output(path: Path) -> tuple[set[str], int]:
-    """Prepare ``path`` for appending: header check, partial last line removed; return done ids."""
+def _open_output(path: Path, *, retry_errors: bool = False) -> tuple[set[str], int]:
+    """Prepare ``path`` for appending: header check, partial last line removed; return done ids.
+
+    With ``retry_errors`` the rows whose ``error`` column is set are removed first (the file is
+    rewritten to a temporary file, fsync-ed and renamed over the original, so a kill leaves either
+    the old or the new file).
+    """
     header = ",".join(SWEEP_COLUMNS)
     if not path.exists() or path.stat().st_size == 0:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -526,12 +531,26 @@ def _open_output(path: Path) -> tuple[set[str], int]:
     if first != header:
         raise FormatError(f"{path}: not a sweep file of this version (its header differs from the sweep columns)")
     done: set[str] = set()
-    for i, rec in enumerate(csv.reader(io.StringIO(text))):
+    err_col = SWEEP_COLUMNS.index("error")
+    kept, dropped = [], 0
+    for i, (rec, line) in enumerate(zip(csv.reader(io.StringIO(text)), text.splitlines(keepends=True),
+                                        strict=False)):
         if i == 0 or not rec:
             continue
         if len(rec) != len(SWEEP_COLUMNS):
             raise FormatError(f"{path}: line {i + 1} has {len(rec)} fields, expected {len(SWEEP_COLUMNS)}")
+        if retry_errors and rec[err_col]:
+            dropped += 1
+            continue
+        kept.append(line)
         done.add(rec[0])
+    if dropped:
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(header + "\n" + "".join(kept))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
     return done, len(done)
 
 
@@ -622,6 +641,7 @@ def run_sweep(
     scheduler: Any = None,
     task_function: Callable[[SweepTask], Mapping[str, Any]] = run_task,
     progress: Callable[[float, float | None, str], None] | None = None,
+    retry_errors: bool = False,
 ) -> SweepReport:
     """Run the tasks not yet in ``output`` and append one CSV row per task as each finishes.
 
@@ -642,6 +662,8 @@ def run_sweep(
         process and Dask backends.
     progress
         Called as ``progress(done, total, note)`` after each row.
+    retry_errors
+        Remove the rows of failed tasks from ``output`` first, so that those tasks run again.
 
     Returns
     -------
@@ -657,7 +679,8 @@ def run_sweep(
     Rows are written by this process only, each followed by ``flush`` and ``fsync``.  A kill can
     leave at most one partial line, which the next run removes before appending; tasks whose row is
     complete are never run again, so a restarted sweep ends with exactly one row per task.  A task
-    that raises is recorded with its ``error`` column set (and is not retried on resume).
+    that raises is recorded with its ``error`` column set and is not run again on resume unless
+    ``retry_errors`` is set.
     """
     start = time.perf_counter()
     task_list = list(tasks)
@@ -665,7 +688,7 @@ def run_sweep(
     if len(set(ids)) != len(ids):
         raise FormatError("sweep: task ids repeat")
     path = Path(output)
-    done, _ = _open_output(path)
+    done, _ = _open_output(path, retry_errors=retry_errors)
     pending = [t for t in task_list if t.task_id not in done]
     skipped = len(task_list) - len(pending)
     fn = functools.partial(_execute, task_function)

@@ -236,3 +236,46 @@ def test_dask_local_cluster_backend(tmp_path):
             rep = run_sweep(tasks, out, scheduler=client, task_function=placeholder_task)
         assert (rep.completed, rep.skipped) == (3, 5)
     assert sorted(_csv_ids(out)) == sorted(t.task_id for t in tasks)
+
+
+def test_retry_errors_reruns_only_the_failed_tasks(tmp_path):
+    out = tmp_path / "s.csv"
+    calls = []
+
+    def flaky(task):
+        calls.append(task.task_id)
+        if task.task_id == "t1" and calls.count("t1") == 1:
+            raise RuntimeError("transient")
+        return placeholder_task(task)
+
+    tasks = _tasks(3)
+    assert run_sweep(tasks, out, n_jobs=1, task_function=flaky).errors == 1
+    assert run_sweep(tasks, out, n_jobs=1, task_function=flaky).completed == 0
+    rep = run_sweep(tasks, out, n_jobs=1, task_function=flaky, retry_errors=True)
+    assert (rep.completed, rep.errors) == (1, 0)
+    assert sorted(_csv_ids(out)) == ["t0", "t1", "t2"] and calls.count("t1") == 2
+    assert all(not r["error"] for r in read_sweep(out))
+
+
+def test_sweep_command_runs_a_config_and_resumes(tmp_path, capsys, monkeypatch):
+    import teamgames.sweep as sweep_module
+    from teamgames.cli import main
+
+    monkeypatch.setattr(sweep_module, "run_task", placeholder_task)
+    monkeypatch.setattr(sweep_module.run_sweep, "__kwdefaults__",
+                        {**sweep_module.run_sweep.__kwdefaults__, "task_function": placeholder_task})
+    cfg = tmp_path / "c.json"
+    cfg.write_text(json.dumps({"random": [{"states": 2, "team_actions": [2, 2], "adversary_actions": 2,
+                                           "seeds": 3}]}))
+    assert main(["sweep", str(cfg), "-j", "1", "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["completed"], data["skipped"], data["output"]) == (3, 0, str(cfg.with_suffix(".csv")))
+    assert data["summary"][0]["tasks"] == 3 and data["summary"][0]["ratio_median"] == 2.0
+    assert main(["sweep", str(cfg), "-j", "1", "--dry-run"]) == 0
+    assert "0 of 3 tasks to run" in capsys.readouterr().out
+    assert main(["sweep", str(cfg), "-j", "1"]) == 0
+    assert "0 tasks run (serial), 3 already done" in capsys.readouterr().out
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"random": [{"states": 0}]}))
+    assert main(["sweep", str(bad)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1

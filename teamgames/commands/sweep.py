@@ -27,6 +27,8 @@ def add_parser(sub: Any) -> None:
                    help="local worker processes; 1 runs serially, -1 uses every core (default: -1)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.1:8786 (needs the dask extra)")
+    p.add_argument("--retry-errors", action="store_true",
+                   help="remove the rows of failed tasks from the output first, so they run again")
     p.add_argument("--dry-run", action="store_true", help="list the tasks still to run and stop")
     add_format_option(p)
     p.set_defaults(run=run)
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress.for_args(args, f"sweep {config.name}")
     try:
         report = run_sweep(config.tasks, output, n_jobs=args.jobs, scheduler=args.scheduler,
-                           progress=progress)
+                           progress=progress, retry_errors=args.retry_errors)
     finally:
         progress.close()
     ids = {t.task_id for t in config.tasks}
