@@ -121,7 +121,7 @@ class ExactData:
         """Return, for every flat row ``(s, j, b)``, its list of ``(s', p)`` entries."""
         rows: list[list[tuple[int, Fraction]]] = [[] for _ in range(n_rows)]
         for r, c, v in zip(self.transition_rows.tolist(), self.transition_cols.tolist(),
-                           self.transition_values):
+                           self.transition_values, strict=False):
             rows[r].append((c, v))
         return rows
 
@@ -435,7 +435,7 @@ class TeamGame:
     @staticmethod
     def _exact_row_overflow(rows: NDArray[np.int64], vals: list[Fraction], n_rows: int) -> int | None:
         sums: dict[int, Fraction] = {}
-        for r, v in zip(rows.tolist(), vals):
+        for r, v in zip(rows.tolist(), vals, strict=False):
             sums[r] = sums.get(r, Fraction(0)) + v
         for r in sorted(sums):
             if sums[r] > 1:
@@ -513,7 +513,7 @@ class TeamGame:
                 raise GameValidationError(
                     f"transition.sparse[{k}]: expected [s, a_1, ..., a_T, b, s', p] ({width} items)")
             idx = e[:-1]
-            for pos, (v, d) in enumerate(zip(idx, dims)):
+            for pos, (v, d) in enumerate(zip(idx, dims, strict=False)):
                 if isinstance(v, bool) or not isinstance(v, Integral) or not 0 <= int(v) < d:
                     raise GameValidationError(
                         f"transition.sparse[{k}][{pos}]: index {v!r} is not an integer in [0, {d})")

@@ -1,0 +1,76 @@
+"""``teamgames evaluate GAME POLICY``: the worst-case value of a team policy.
+
+The adversary best-responds to the stationary team policy read from ``POLICY`` (a
+``teamgames.policy/1`` file or a ``teamgames.run/1`` learning run); the command prints the value at
+the initial distribution, the value of every state and the adversary's pure best response in every
+state.  With ``--exact`` (a rational game and policy) the value is also proven in exact arithmetic.
+
+JSON output (``--format json``), one object: ``game``, ``policy_kind``, ``value`` (float),
+``values`` (per state, in state order), ``states``, ``exact`` (``"p/q"`` or null),
+``exact_values`` (list of ``"p/q"`` or null), ``best_response`` (adversary action per state),
+``error_bound`` (bound on the float values' error), ``iterations``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import add_format_option, add_game_source, emit, format_table
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``evaluate``."""
+    p = sub.add_parser("evaluate", help="worst-case value of a team policy (the adversary best-responds)",
+                       description="Worst-case value of a stationary team policy: the adversary's "
+                                   "optimal best response, per state.")
+    add_game_source(p)
+    p.add_argument("policy", metavar="POLICY",
+                   help="a teamgames.policy/1 file (or a teamgames.run/1 learning run)")
+    p.add_argument("--exact", action="store_true",
+                   help="also prove the value in exact rational arithmetic (rational game and policy)")
+    add_format_option(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate the policy and print the result."""
+    from ..evaluate import worst_case_value
+    from ..io import load_policy
+    from ..results import fraction_str
+    from ._common import game_from_args
+
+    game = game_from_args(args)
+    policy = load_policy(args.policy, game)
+    res = worst_case_value(game, policy, exact=args.exact)
+    best = [int(b) for b in res.best_response]
+    data: dict[str, Any] = {
+        "game": game.name,
+        "policy_kind": policy.kind,
+        "value": float(res.value),
+        "values": [float(v) for v in res.values],
+        "states": list(game.states),
+        "exact": fraction_str(res.exact),
+        "exact_values": (None if res.exact_values is None
+                         else [fraction_str(v) for v in res.exact_values]),
+        "best_response": best,
+        "error_bound": float(res.error_bound),
+        "iterations": int(res.iterations),
+    }
+
+    def text() -> str:
+        head = [f"game {game.name}, {policy.kind} policy: worst-case value {res.value:.10g}"
+                + (f" = {data['exact']} (exact)" if data["exact"] is not None else "")]
+        rows = []
+        for s, nm in enumerate(game.states):
+            row = [nm, f"{res.values[s]:.10g}", best[s]]
+            if data["exact_values"] is not None:
+                row.append(data["exact_values"][s])
+            rows.append(row)
+        header = ["state", "value", "best response"] + (["exact"] if data["exact_values"] else [])
+        return "\n".join(head + [format_table(rows, header)])
+
+    emit(args, data, text)
+    return 0

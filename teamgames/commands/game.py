@@ -1,0 +1,190 @@
+"""``teamgames game make`` (write a built-in game to a file) and ``teamgames game show`` (summary).
+
+``game make FAMILY [options] -o FILE`` writes a ``teamgames.game/1`` file (``-o -``: standard
+output).  ``game show FILE`` prints the game's states, action counts, discount, whether it is exact,
+the continuation mass of its transition rows (one minus the probability that the game ends) and the
+range of its rewards.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import FAMILIES, add_format_option, add_game_source, emit, format_table
+
+__all__ = ["add_parser", "run", "summary"]
+
+#: Family options and the families they apply to (anything else is refused).
+_OPTION_FAMILIES: dict[str, tuple[str, ...]] = {
+    "m": ("prop1", "chain"),
+    "n": ("prop1", "chain"),
+    "k": ("chain",),
+    "gamma": ("prop1", "chain", "random"),
+    "states": ("random",),
+    "team_actions": ("random",),
+    "adversary_actions": ("random",),
+    "successors": ("random",),
+    "seed": ("random",),
+    "payoff": ("normal-form",),
+}
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``game`` with its subcommands ``make`` and ``show``."""
+    p = sub.add_parser("game", help="write a built-in game to a file, or summarize a game file",
+                       description="Write a built-in game to a teamgames.game/1 file, or summarize one.")
+    gsub = p.add_subparsers(dest="game_command", metavar="SUBCOMMAND", parser_class=type(p))
+    p.set_defaults(run=_no_subcommand, parser=p)
+
+    mk = gsub.add_parser("make", help="write a built-in game to a teamgames.game/1 file",
+                         description="Write a built-in game (prop1, chain, random, normal-form) to a "
+                                     "teamgames.game/1 file.")
+    mk.add_argument("make_family", choices=FAMILIES, metavar="FAMILY",
+                    help=f"the family: {', '.join(FAMILIES)}")
+    add_game_source(mk, positional=False)
+    mk.add_argument("-o", "--output", required=True, metavar="FILE",
+                    help="the file to write ('-' for standard output)")
+    mk.add_argument("--name", help="the game's name (default: the family's label)")
+    mk.add_argument("--transition-form", choices=("auto", "dense", "sparse"), default="auto",
+                    help="how to write the transition (default: dense for small games)")
+    add_format_option(mk)
+    mk.set_defaults(run=run_make)
+
+    sh = gsub.add_parser("show", help="summarize a game file",
+                         description="Summarize a game: states, actions, discount, exactness, "
+                                     "ending probabilities and reward range.")
+    add_game_source(sh)
+    add_format_option(sh)
+    sh.set_defaults(run=run_show)
+
+
+def _no_subcommand(args: argparse.Namespace) -> int:
+    from ..errors import GameValidationError
+
+    raise GameValidationError("game: give a subcommand: make or show")
+
+
+def _check_family_options(args: argparse.Namespace, family: str) -> None:
+    from ..errors import GameValidationError
+
+    if args.family is not None and args.family != family:
+        raise GameValidationError(f"family given twice: {family!r} and --family {args.family!r}")
+    for opt, fams in _OPTION_FAMILIES.items():
+        if getattr(args, opt, None) is not None and family not in fams:
+            raise GameValidationError(
+                f"--{opt.replace('_', '-')} does not apply to the family {family!r}")
+
+
+def run_make(args: argparse.Namespace) -> int:
+    """Build the family's game and write it."""
+    import sys
+
+    from .. import io
+    from ._common import game_from_args
+
+    _check_family_options(args, args.make_family)
+    args.family = args.make_family
+    args.game = None
+    game = game_from_args(args)
+    if args.name is not None:
+        game = game.replace(name=args.name)
+    obj = io.game_to_json(game, transition_form=args.transition_form)
+    if args.output == "-":
+        sys.stdout.write(io.dumps_game(obj))
+        return 0
+    io.save_game(game, args.output, transition_form=args.transition_form)
+    info = {"written": args.output, "name": game.name, "states": game.n_states,
+            "team_actions": list(game.team_actions), "adversary_actions": game.adversary_actions,
+            "exact": game.is_exact,
+            "transition_form": "sparse" if isinstance(obj["transition"], dict) else "dense"}
+    emit(args, info, lambda: f"wrote {args.output}: {game.name}, {game.n_states} states, team actions "
+                             f"{list(game.team_actions)}, adversary actions {game.adversary_actions}, "
+                             f"{'exact' if game.is_exact else 'float'}")
+    return 0
+
+
+def summary(game: Any) -> dict[str, Any]:
+    """The JSON summary of a game printed by ``game show --format json``.
+
+    Keys: ``name``, ``states`` (names), ``n_states``, ``team_actions``, ``adversary_actions``,
+    ``n_members``, ``n_joint``, ``discount`` (float), ``discount_exact`` (``"p/q"`` or null),
+    ``exact``, ``initial`` (per-state probabilities), ``transition_nonzeros``, ``rows``,
+    ``continue_min`` / ``continue_max`` (row sums), ``ending_rows`` (rows whose game-ending
+    probability is positive), ``end_probability_max``, ``reward_min``, ``reward_max``.
+    """
+    import numpy as np
+
+    from ..results import fraction_str
+
+    cont = np.asarray(game.continue_probability).reshape(-1)
+    ex = game.exact
+    if ex is not None:
+        from fractions import Fraction
+
+        sums: dict[int, Fraction] = {}
+        for r, v in zip(ex.transition_rows.tolist(), ex.transition_values, strict=False):
+            sums[r] = sums.get(r, Fraction(0)) + v
+        ending = sum(1 for r in range(cont.size) if sums.get(r, Fraction(0)) < 1)
+    else:
+        ending = int(np.count_nonzero(cont < 1 - 1e-12))
+    return {
+        "name": game.name,
+        "states": list(game.states),
+        "n_states": game.n_states,
+        "team_actions": list(game.team_actions),
+        "adversary_actions": game.adversary_actions,
+        "n_members": game.n_members,
+        "n_joint": game.n_joint,
+        "discount": float(game.discount),
+        "discount_exact": fraction_str(ex.discount) if ex is not None else None,
+        "exact": game.is_exact,
+        "initial": [float(x) for x in game.initial],
+        "rows": int(cont.size),
+        "transition_nonzeros": int(game.transition_matrix.nnz),
+        "continue_min": float(cont.min()),
+        "continue_max": float(cont.max()),
+        "ending_rows": ending,
+        "end_probability_max": float(1 - cont.min()),
+        "reward_min": float(game.reward_matrix.min()),
+        "reward_max": float(game.reward_matrix.max()),
+    }
+
+
+def _summary_text(info: dict[str, Any]) -> str:
+    names = info["states"]
+    shown = ", ".join(names[:8]) + (f", ... ({len(names)} in all)" if len(names) > 8 else "")
+    init = [(nm, p) for nm, p in zip(names, info["initial"], strict=False) if p > 0]
+    init_text = (init[0][0] if len(init) == 1 and init[0][1] == 1.0
+                 else ", ".join(f"{nm}: {p:.6g}" for nm, p in init[:8]) + (" ..." if len(init) > 8 else ""))
+    rows = [
+        ["name", info["name"]],
+        ["states", f"{info['n_states']} ({shown})"],
+        ["team", f"{info['n_members']} members, actions {info['team_actions']} "
+                 f"({info['n_joint']} joint actions)"],
+        ["adversary actions", info["adversary_actions"]],
+        ["discount", info["discount_exact"] or f"{info['discount']!r}"],
+        ["exact", "yes (rational data)" if info["exact"] else "no (floats)"],
+        ["initial", init_text],
+        ["transition", f"{info['rows']} rows, {info['transition_nonzeros']} nonzeros"],
+        ["row sums", f"{info['continue_min']:.6g} .. {info['continue_max']:.6g}"],
+        ["ending rows", f"{info['ending_rows']} of {info['rows']} may end the game "
+                        f"(largest ending probability {info['end_probability_max']:.6g})"],
+        ["reward range", f"{info['reward_min']:.6g} .. {info['reward_max']:.6g}"],
+    ]
+    return format_table(rows)
+
+
+def run_show(args: argparse.Namespace) -> int:
+    """Print the summary of a game file (or family)."""
+    from ._common import game_from_args
+
+    game = game_from_args(args)
+    info = summary(game)
+    emit(args, info, lambda: _summary_text(info))
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    """Dispatch to the subcommand."""
+    return int(args.run(args))
