@@ -1,6 +1,11 @@
 """Shared test configuration: a non-interactive matplotlib backend and hypothesis profiles."""
 
 import os
+import sys
+from pathlib import Path
+
+# tests import their shared hypothesis strategies as ``from strategies import ...``
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import matplotlib
 
