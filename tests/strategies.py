@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 from teamgames.errors import FormatError, GameValidationError, PolicyValidationError
 from teamgames.game import TeamGame
-from teamgames.policy import AdversaryPolicy, JointPolicy, ProductPolicy, SignalPolicy
+from teamgames.policy import JointPolicy, ProductPolicy, SignalPolicy
 
 __all__ = [
     "GameSpec",
@@ -36,10 +36,6 @@ __all__ = [
     "GAME_VIOLATIONS",
     "POLICY_VIOLATIONS",
     "jnum",
-    "solver_games",
-    "rational_games",
-    "joint_policies",
-    "adversary_policies",
 ]
 
 
@@ -201,33 +197,6 @@ def team_policies(draw: Any, game: TeamGame, *, kind: str | None = None,
     w = _distribution(draw, k, exact=ex, sub=False)
     acts = [[[draw(st.integers(0, m - 1)) for m in t] for _ in range(k)] for _ in range(S)]
     return SignalPolicy.from_arrays(np.array(w, dtype=object if ex else float), acts, t)
-
-
-def solver_games(*, max_states: int = 4, max_members: int = 3, max_actions: int = 3,
-                 max_adversary: int = 3, exact: bool = False, **kwargs: Any) -> st.SearchStrategy[TeamGame]:
-    """Small valid games for solver tests (float data unless ``exact``)."""
-    return games(exact=exact, max_states=max_states, max_members=max_members,
-                 max_actions=max_actions, max_adversary=max_adversary, **kwargs)
-
-
-def rational_games(*, max_states: int = 3, max_members: int = 2, max_actions: int = 2,
-                   max_adversary: int = 2, **kwargs: Any) -> st.SearchStrategy[TeamGame]:
-    """Small valid games with exact rational data."""
-    return games(exact=True, max_states=max_states, max_members=max_members,
-                 max_actions=max_actions, max_adversary=max_adversary, **kwargs)
-
-
-def joint_policies(game: TeamGame, *, exact: bool = False) -> st.SearchStrategy[JointPolicy]:
-    """Joint (correlated) team policies of ``game``'s dimensions."""
-    return team_policies(game, kind="joint", exact=exact)  # type: ignore[return-value]
-
-
-@st.composite
-def adversary_policies(draw: Any, game: TeamGame, *, exact: bool = False) -> AdversaryPolicy:
-    """Stationary mixed adversary policies of ``game``'s dimensions."""
-    probs = [_distribution(draw, game.adversary_actions, exact=exact, sub=False)
-             for _ in range(game.n_states)]
-    return AdversaryPolicy.from_array(np.array(probs, dtype=object if exact else float))
 
 
 # ---------------------------------------------------------------------------- invalid input
