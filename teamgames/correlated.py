@@ -700,7 +700,8 @@ def solve_correlated(
                 lower_v = np.array([_float_down(v) for v in ex_vals])
                 upper_v = np.array([_float_up(v) for v in ex_vals])
             status = "optimal"
-    values = 0.5 * (lower_v + upper_v)
+    values = (np.array([float(v) for v in ex_vals]) if ex_vals is not None
+              else 0.5 * (lower_v + upper_v))
     value = float(ex_val) if ex_val is not None else 0.5 * (lower + upper)
     return SolveResult(
         equilibrium="correlated", value=value, lower=lower, upper=upper, values=values,

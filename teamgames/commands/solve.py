@@ -1,0 +1,235 @@
+"""``teamgames solve GAME_OR_FAMILY``: certified correlated and/or decentralized values.
+
+JSON output (``--format json``), one object.  For one equilibrium it is
+:meth:`teamgames.results.SolveResult.to_json` (``equilibrium``, ``value``, ``lower``, ``upper``,
+``gap``, ``values``, ``values_lower``, ``values_upper``, ``exact``, ``exact_values``, ``status``,
+``iterations``, ``seconds``, ``method``, ``backend``) plus ``game`` (its name), ``states``,
+``info`` (solver diagnostics), ``team_policy`` (a ``teamgames.policy/1`` object: joint
+probabilities per state for ``correlated``, product marginals per member for ``decentralized``)
+and ``adversary_policy`` (``{"probabilities": {state: [...]}}`` or null).  With ``--equilibrium
+both`` it is ``{"equilibrium": "both", "game": ..., "correlated": {...}, "decentralized": {...},
+"ratio": {...}}`` where ``ratio`` holds the certified interval of ``E_cor / E_dec``: ``lower =
+cor.lower / dec.upper``, ``upper = cor.upper / dec.lower`` (null with a ``reason`` unless
+``dec.lower > 0``), and ``exact`` when both values are proven.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import Progress, add_format_option, add_game_source, emit, format_table, game_from_args
+
+__all__ = ["add_parser", "run", "ratio_interval"]
+
+#: States listed in the text table before it is cut short.
+TEXT_STATE_LIMIT = 20
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
+    return v
+
+
+def add_parser(sub: Any) -> None:
+    """Register the ``solve`` command."""
+    p = sub.add_parser(
+        "solve",
+        help="certified correlated / decentralized value of a game",
+        description=(
+            "Solve a team-minimax stochastic game for its correlated value E_cor (the team "
+            "correlates its joint action), its decentralized value E_dec (independent stationary "
+            "members), or both with their ratio. Every value comes with a certified interval "
+            "[lower, upper]; --exact proves the exact rational value on a rational game."),
+    )
+    add_game_source(p)
+    p.add_argument("--equilibrium", choices=("correlated", "decentralized", "both"), default="correlated",
+                   help="which value to compute (default: correlated)")
+    p.add_argument("--exact", action="store_true",
+                   help="prove the exact rational value (rational games only, e.g. --gamma 9/10)")
+    p.add_argument("--tol", type=_positive_float, default=1e-8,
+                   help="target width of the certified interval (default: 1e-8)")
+    p.add_argument("--method", choices=("strategy", "value"), default="strategy",
+                   help="correlated outer method: strategy iteration (Hoffman-Karp, Newton-accelerated) "
+                        "or Shapley value iteration (default: strategy)")
+    p.add_argument("--backend", choices=("simplex", "highs", "clarabel"), default="simplex",
+                   help="correlated stage LP backend (default: simplex, a batched NumPy simplex "
+                        "checked by its duality gap with HiGHS as fallback)")
+    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="SECONDS",
+                   help="stop after this many seconds with the certified interval reached so far")
+    p.add_argument("--max-iter", type=int, default=None, help="outer iterations (correlated)")
+    p.add_argument("--no-policy", action="store_true",
+                   help="leave the policies out of the JSON output (large games)")
+    p.add_argument("--save-policy", metavar="FILE", default=None,
+                   help="also write the team policy to a teamgames.policy/1 file "
+                        "(with --equilibrium both: the correlated one)")
+    add_format_option(p)
+    p.set_defaults(run=run)
+
+
+def ratio_interval(cor: Any, dec: Any) -> dict[str, Any]:
+    """The certified interval of ``E_cor / E_dec`` from two :class:`SolveResult` objects.
+
+    ``[cor.lower / dec.upper, cor.upper / dec.lower]`` when ``dec.lower > 0`` (and
+    ``cor.lower >= 0``, so that the lower end is the smaller ratio); otherwise both ends are None
+    and ``reason`` says why.  ``exact`` is ``cor.exact / dec.exact`` when both are proven.
+    """
+    from ..results import fraction_str
+
+    out: dict[str, Any] = {"lower": None, "upper": None, "value": None, "exact": None, "reason": None}
+    if cor.exact is not None and dec.exact is not None and dec.exact != 0:
+        out["exact"] = fraction_str(cor.exact / dec.exact)
+    if not dec.lower > 0:
+        out["reason"] = (f"the decentralized lower bound {dec.lower:.6g} is not positive, "
+                         f"so the ratio is unbounded or undefined")
+        return out
+    if cor.lower < 0:
+        out["reason"] = f"the correlated lower bound {cor.lower:.6g} is negative"
+        return out
+    out["lower"] = cor.lower / dec.upper
+    out["upper"] = cor.upper / dec.lower
+    out["value"] = cor.value / dec.value if dec.value > 0 else None
+    return out
+
+
+def _policy_json(res: Any, game: Any) -> dict[str, Any]:
+    from ..io import policy_to_json
+
+    out: dict[str, Any] = {"team_policy": policy_to_json(res.team_policy, game)}
+    adv = res.adversary_policy
+    if adv is None:
+        out["adversary_policy"] = None
+    else:
+        probs = adv.exact_probs if adv.exact_probs is not None else adv.probs
+        out["adversary_policy"] = {"probabilities": {nm: list(probs[s]) for s, nm in enumerate(game.states)}}
+    return out
+
+
+def _result_json(res: Any, game: Any, *, with_policy: bool) -> dict[str, Any]:
+    data = res.to_json()
+    data["game"] = game.name
+    data["states"] = list(game.states)
+    data["info"] = dict(res.info)
+    if with_policy:
+        data.update(_policy_json(res, game))
+    return data
+
+
+def _result_text(res: Any, game: Any) -> str:
+    from ..results import fraction_str
+
+    head = [
+        ["equilibrium", res.equilibrium],
+        ["value", f"{res.value:.12g}"],
+        ["certified interval", f"[{res.lower:.12g}, {res.upper:.12g}]"],
+        ["gap", f"{res.gap:.3g}"],
+        ["exact", fraction_str(res.exact) if res.exact is not None else "-"],
+        ["status", res.status],
+        ["method / backend", f"{res.method} / {res.backend}"],
+        ["iterations", str(res.iterations)],
+        ["seconds", f"{res.seconds:.3f}"],
+    ]
+    note = res.info.get("exact_status") if hasattr(res, "info") else None
+    if note:
+        head.append(["exact check", str(note)])
+    lines = [format_table(head)]
+    n = game.n_states
+    rows = []
+    for s in range(min(n, TEXT_STATE_LIMIT)):
+        ex = (fraction_str(res.exact_values[s]) if res.exact_values is not None else "")
+        rows.append([game.states[s], f"{res.values[s]:.10g}", f"{res.values_lower[s]:.10g}",
+                     f"{res.values_upper[s]:.10g}", ex])
+    lines.append("")
+    lines.append(format_table(rows, header=["state", "value", "lower", "upper", "exact"]))
+    if n > TEXT_STATE_LIMIT:
+        lines.append(f"... {n - TEXT_STATE_LIMIT} more states (use --format json)")
+    return "\n".join(lines)
+
+
+def _solve_one(game: Any, equilibrium: str, args: argparse.Namespace, progress: Progress) -> Any:
+    if equilibrium == "correlated":
+        from ..correlated import solve_correlated
+
+        return solve_correlated(game, tol=args.tol, method=args.method, backend=args.backend,
+                                exact=args.exact, max_iter=args.max_iter, time_limit=args.time_limit,
+                                progress=progress)
+    import importlib
+
+    from ..errors import GameValidationError, SolverError
+
+    try:
+        solve_decentralized = importlib.import_module("teamgames.decentralized").solve_decentralized
+    except (ImportError, AttributeError) as exc:  # the decentralized solver is not in this checkout
+        raise SolverError(f"the decentralized solver is not available ({exc})") from None
+    import inspect
+
+    kwargs: dict[str, Any] = {"tol": args.tol, "time_limit": args.time_limit, "progress": progress}
+    if args.exact:
+        kwargs["exact"] = True
+    params = inspect.signature(solve_decentralized).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        if args.exact and "exact" not in params:
+            raise GameValidationError("--exact is not supported by the decentralized solver")
+        kwargs = {k: v for k, v in kwargs.items() if k in params}
+    return solve_decentralized(game, **kwargs)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve and print; exit 0 on success (including a time-limited interval)."""
+    from ..errors import GameValidationError
+
+    if args.max_iter is not None and args.max_iter < 1:
+        raise GameValidationError("--max-iter: must be at least 1")
+    game = game_from_args(args)
+    if args.exact and not game.is_exact:
+        raise GameValidationError(
+            "--exact needs a rational game: give the discount as a fraction (e.g. --gamma 9/10) "
+            "or a game file whose numbers are exact")
+    with_policy = not args.no_policy
+    eqs = ["correlated", "decentralized"] if args.equilibrium == "both" else [args.equilibrium]
+    results = {}
+    for eq in eqs:
+        progress = Progress.for_args(args, f"solve {eq}")
+        try:
+            results[eq] = _solve_one(game, eq, args, progress)
+        finally:
+            progress.close()
+    if args.save_policy:
+        from ..io import save_policy
+
+        save_policy(results[eqs[0]].team_policy, args.save_policy, game)
+
+    if args.equilibrium != "both":
+        res = results[eqs[0]]
+        emit(args, _result_json(res, game, with_policy=with_policy), lambda: _result_text(res, game))
+        return 0
+
+    cor, dec = results["correlated"], results["decentralized"]
+    ratio = ratio_interval(cor, dec)
+    data = {
+        "equilibrium": "both",
+        "game": game.name,
+        "correlated": _result_json(cor, game, with_policy=with_policy),
+        "decentralized": _result_json(dec, game, with_policy=with_policy),
+        "ratio": ratio,
+    }
+
+    def text() -> str:
+        parts = ["correlated", "==========", _result_text(cor, game), "",
+                 "decentralized", "=============", _result_text(dec, game), ""]
+        if ratio["lower"] is None:
+            parts.append(f"ratio E_cor / E_dec: undefined ({ratio['reason']})")
+        else:
+            parts.append(f"ratio E_cor / E_dec: {ratio['value']:.10g} in "
+                         f"[{ratio['lower']:.10g}, {ratio['upper']:.10g}]")
+        if ratio["exact"] is not None:
+            parts.append(f"exact ratio: {ratio['exact']}")
+        return "\n".join(parts)
+
+    emit(args, data, text)
+    return 0
