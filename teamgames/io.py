@@ -453,6 +453,10 @@ def game_from_json(obj: Any) -> TeamGame:
     if n_rows > MAX_JOINT_ROWS:
         raise ResourceLimitError(f"team_actions, adversary_actions, states: {n_rows} (state, joint "
                                  f"action) rows exceed the limit of {MAX_JOINT_ROWS}")
+    dense_shape = (n_states, *t_actions, b_actions, n_states)
+    if type(obj["transition"]) is list and math.prod(dense_shape) > MAX_DENSE_ENTRIES:
+        raise ResourceLimitError(f"transition: a dense array of shape {list(dense_shape)} is too large; "
+                                 f"use the sparse form")
     discount = _number(obj["discount"], "discount")
 
     initial: Any = states[0]
@@ -486,11 +490,7 @@ def game_from_json(obj: Any) -> TeamGame:
         transition = _sparse_transition(trans["sparse"], n_states=n_states, t_actions=t_actions,
                                         b_actions=b_actions)
     elif type(trans) is list:
-        shape = (n_states, *t_actions, b_actions, n_states)
-        if math.prod(shape) > MAX_DENSE_ENTRIES:
-            raise ResourceLimitError(f"transition: a dense array of shape {list(shape)} is too large; "
-                                     f"use the sparse form")
-        transition = _dense(trans, shape, ["state", *members, "adversary action", "next state"],
+        transition = _dense(trans, dense_shape, ["state", *members, "adversary action", "next state"],
                             "transition")
     else:
         raise FormatError(f"transition: expected a nested list or {{\"sparse\": [...]}}, got "
@@ -647,7 +647,7 @@ def load_game(path: str | os.PathLike[str]) -> TeamGame:
 # ---------------------------------------------------------------------------- policies
 def _per_state(x: Any, key: str, game: TeamGame | None) -> list[tuple[str, Any]]:
     """``[(state name, value)]`` in the game's state order (or the file's when no game is given)."""
-    if type(x) is not dict or not x:
+    if type(x) is not dict or (not x and game is None):
         raise FormatError(f"{key}: expected an object keyed by state name, got "
                           f"{_json_type(x) if x != {} else 'an empty object'}")
     if game is None:

@@ -12,7 +12,6 @@ contain (the key and, where it applies, the index).
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 from dataclasses import dataclass
@@ -202,13 +201,24 @@ def team_policies(draw: Any, game: TeamGame, *, kind: str | None = None,
 # ---------------------------------------------------------------------------- invalid input
 #: violation -> (exception class, a function of the spec giving the message fragment)
 GAME_VIOLATIONS = (
-    "format_tag", "format_missing", "unknown_key", "missing_key", "not_object", "negative_prob",
+    "format_tag", "format_missing", "unknown_key", "missing_key", "negative_prob",
     "prob_above_one", "row_sum_above_one", "discount_one", "discount_negative", "discount_nan",
     "reward_nan", "reward_bool", "reward_bad_string", "reward_short", "reward_not_list",
     "transition_short", "initial_sum", "initial_unknown", "initial_length", "duplicate_state",
     "team_actions_zero", "adversary_bool", "sparse_width", "sparse_index", "sparse_duplicate",
     "sparse_negative", "sparse_float_index", "sparse_unknown_key", "huge_exponent", "name_number",
 )
+
+
+def _applicable(spec: GameSpec, kind: str) -> bool:
+    if kind.startswith("sparse_"):
+        return spec.sparse and (kind == "sparse_unknown_key" or bool(spec.transition))
+    if kind in ("negative_prob", "prob_above_one", "transition_short"):
+        return not spec.sparse
+    if kind in ("row_sum_above_one", "duplicate_state"):
+        return not (kind == "row_sum_above_one" and spec.sparse) and len(spec.states) >= 2
+    return kind != "not_object"
+
 
 
 def _first_dense_cell(spec: GameSpec) -> tuple[int, ...]:
@@ -238,8 +248,6 @@ def _break(spec: GameSpec, obj: dict[str, Any], kind: str) -> tuple[type[Excepti
     if kind == "missing_key":
         del obj["adversary_actions"]
         return FormatError, "adversary_actions"
-    if kind == "not_object":
-        return None
     if kind in ("negative_prob", "prob_above_one", "row_sum_above_one", "transition_short"):
         if spec.sparse:
             return None
@@ -267,7 +275,7 @@ def _break(spec: GameSpec, obj: dict[str, Any], kind: str) -> tuple[type[Excepti
         obj["discount"] = float("nan")
         return FormatError, "discount"
     if kind in ("reward_nan", "reward_bool", "reward_bad_string", "huge_exponent"):
-        row = _dense_at(obj["reward"], (*cell, 0)[:-1] + (0,))
+        row = _dense_at(obj["reward"], cell)
         row[0] = {"reward_nan": float("inf"), "reward_bool": True, "reward_bad_string": "1/x",
                   "huge_exponent": "1e999999999"}[kind]
         return FormatError, f"reward[{idx_text}]"
@@ -330,9 +338,7 @@ def _break(spec: GameSpec, obj: dict[str, Any], kind: str) -> tuple[type[Excepti
 def invalid_game_objects(draw: Any) -> tuple[Any, str, type[Exception], str]:
     """A ``teamgames.game/1`` object broken in exactly one way (see :data:`GAME_VIOLATIONS`)."""
     spec = draw(game_specs(max_states=2, max_members=3, max_actions=2))
-    kinds = [k for k in GAME_VIOLATIONS
-             if _break(spec, copy.deepcopy(spec.to_json()), k) is not None]
-    kind = draw(st.sampled_from(kinds))
+    kind = draw(st.sampled_from([k for k in GAME_VIOLATIONS if _applicable(spec, k)]))
     obj = spec.to_json()
     result = _break(spec, obj, kind)
     assert result is not None
