@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import game_specs, games, invalid_game_objects, invalid_policy_objects, team_policies
 
 import teamgames as tg
 from teamgames import io
 from teamgames.errors import FormatError, GameValidationError, PolicyValidationError, ResourceLimitError
-
-from strategies import game_specs, games, invalid_game_objects, invalid_policy_objects, team_policies
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "reference" / "formats.md"
 
