@@ -811,6 +811,10 @@ def verify_report(proposition: str, *, m: int = 2, n: int = 3, k: int = 3, gamma
     for name, v, low in (("m", m, 1), ("n", n, 2), ("k", k, 1)):
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise GameValidationError(f"{name}: expected an integer >= {low}, got {v!r}")
+    if not (isinstance(dec_time, (int, float)) and math.isfinite(dec_time) and dec_time > 0):
+        raise GameValidationError(f"dec_time: expected a positive number of seconds, got {dec_time!r}")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+        raise GameValidationError(f"samples: expected an integer >= 0, got {samples!r}")
     if m ** (n - 1) * m * k > 200_000:
         raise GameValidationError(f"m={m}, n={n}, k={k}: the chain game is too large to verify numerically")
     g = None
