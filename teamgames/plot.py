@@ -6,15 +6,18 @@ a legend, and returns the figure.  The data are sweep rows, as returned by
 :func:`teamgames.sweep.read_sweep` (dicts keyed by :data:`teamgames.sweep.SWEEP_COLUMNS`), so the
 figures of a notebook, of the docs and of ``teamgames plot`` are the same code.
 
-The reference lines are the paper's: the normal-form bound ``m^(n-2)`` on ``E_cor / E_dec``
-(Basilico et al., 2016) and the paper's lower bound ``m^(k(n-2)) (1 - gamma)^k`` for the ``k``-state
-chain (Propositions 1 and 2, Appendix A.2), next to the closed form it is derived from,
-``((m^(n-1) (1 - gamma) + gamma) / (m (1 - gamma) + gamma))^k``.
+The reference lines are the paper's, from :mod:`teamgames.symbolic`: the normal-form bound
+``m^(n-2)`` on ``E_cor / E_dec`` (Basilico et al., 2016; :func:`~teamgames.symbolic.pou_factor`) and
+the paper's lower bound ``m^(k(n-2)) (1 - gamma)^k`` for the ``k``-state chain (Propositions 1 and 2,
+Appendix A.2; :func:`~teamgames.symbolic.paper_bound`), next to the closed form it is derived from,
+``R^k`` with ``R = (m^(n-1) (1 - gamma) + gamma) / (m (1 - gamma) + gamma)``
+(:func:`~teamgames.symbolic.ratio_factor`).
 
 Examples
 --------
+>>> from teamgames.symbolic import chain_ratio
 >>> rows = [{"kind": "family", "family": "chain", "m": 2, "n": 3, "k": 2, "gamma": g,
-...          "ratio": chain_closed_form_ratio(2, 3, 2, g)} for g in (0.1, 0.5, 0.9)]
+...          "ratio": float(chain_ratio(2, 3, 2, g))} for g in (0.1, 0.5, 0.9)]
 >>> fig = ratio_vs_gamma(rows)
 >>> fig.axes[0].get_xlabel()
 'discount $\\\\gamma$ (dimensionless)'
@@ -31,9 +34,6 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 __all__ = [
-    "chain_closed_form_ratio",
-    "chain_lower_bound",
-    "normal_form_bound",
     "ratio_vs_gamma",
     "value_intervals",
     "solve_time_vs_size",
@@ -46,25 +46,23 @@ __all__ = [
 Row = Mapping[str, Any]
 
 
-def normal_form_bound(m: int, n: int) -> float:
-    """The normal-form price of uncorrelation ``m^(n-2)`` (tight; Basilico et al., 2016)."""
-    return float(m) ** (n - 2)
+def _closed_form_ratio(m: int, n: int, k: int, gamma: float) -> float:
+    """The paper's closed form ``R^k`` (:func:`teamgames.symbolic.ratio_factor`), finite at gamma = 0."""
+    from .symbolic import ratio_factor
+
+    return float(ratio_factor(m, n, float(gamma))) ** k
 
 
-def chain_lower_bound(m: int, n: int, k: int, gamma: float) -> float:
-    """The paper's lower bound ``m^(k(n-2)) (1 - gamma)^k`` on ``E_cor / E_dec`` in the k-chain."""
-    return float(m) ** (k * (n - 2)) * (1.0 - gamma) ** k
+def _lower_bound(m: int, n: int, k: int, gamma: float) -> float:
+    from .symbolic import paper_bound
+
+    return float(paper_bound(m, n, k, float(gamma)))
 
 
-def chain_closed_form_ratio(m: int, n: int, k: int, gamma: float) -> float:
-    r"""The paper's closed form of ``E_cor / E_dec`` in the k-state chain (Appendix A.2).
+def _normal_form_bound(m: int, n: int) -> float:
+    from .symbolic import pou_factor
 
-    .. math:: \left(\frac{m^{n-1}(1-\gamma) + \gamma}{m(1-\gamma) + \gamma}\right)^k
-
-    It assumes the uniform product policy is the team's best decentralized policy; whether that holds
-    is one of the claims :mod:`teamgames.verify` checks.
-    """
-    return ((float(m) ** (n - 1) * (1 - gamma) + gamma) / (m * (1 - gamma) + gamma)) ** k
+    return float(pou_factor([m] * (n - 1)))
 
 
 def _axes(ax: Axes | None, *, figsize: tuple[float, float] = (8.0, 4.2)) -> tuple[Figure, Axes]:
@@ -127,14 +125,14 @@ def ratio_vs_gamma(rows: Sequence[Row], *, ax: Axes | None = None, bounds: bool 
         grid = np.linspace(0.0, max(0.99, float(g.max())), 200)
         floor = min(floor, float(lo.min()), 1.0)
         if closed_form:
-            cf = [chain_closed_form_ratio(m, n, k, x) for x in grid]
+            cf = [_closed_form_ratio(m, n, k, x) for x in grid]
             floor = min(floor, min(cf))
             ax.plot(grid, cf, ":", color=color,
                     label=f"paper's closed form, m={m}, n={n}, k={k}")
         if bounds:
-            ax.axhline(normal_form_bound(m, n), color=color, ls="--", lw=1,
-                       label=f"normal-form bound $m^{{n-2}}$ = {normal_form_bound(m, n):g}")
-            lb = np.array([chain_lower_bound(m, n, k, x) for x in grid])
+            ax.axhline(_normal_form_bound(m, n), color=color, ls="--", lw=1,
+                       label=f"normal-form bound $m^{{n-2}}$ = {_normal_form_bound(m, n):g}")
+            lb = np.array([_lower_bound(m, n, k, x) for x in grid])
             ax.plot(grid, np.where(lb > 0, lb, np.nan), "-.", color=color, lw=1,
                     label=f"paper's lower bound $m^{{k(n-2)}}(1-\\gamma)^k$, m={m}, n={n}, k={k}")
     if log:

@@ -20,19 +20,23 @@ def _random_rows(n: int = 6) -> list[dict]:
 
 
 def _family_rows() -> list[dict]:
+    # E_cor / E_dec of the chain, hand-derived: ((m^(n-1)(1-g) + g) / (m(1-g) + g))^k
     return [{"kind": "family", "family": "chain", "m": m, "n": 3, "k": 2, "gamma": g,
-             "ratio": plot.chain_closed_form_ratio(m, 3, 2, g)} for m in (2, 3) for g in (0.2, 0.5, 0.8)]
+             "ratio": ((m ** 2 * (1 - g) + g) / (m * (1 - g) + g)) ** 2} for m in (2, 3) for g in (0.2, 0.5, 0.8)]
 
 
-def test_closed_form_and_bounds_agree_with_the_paper_at_known_points():
-    # gamma = 0: the chain is decided at once and the ratio is (m^(n-1) / m)^k = m^(k(n-2))
-    assert plot.chain_closed_form_ratio(3, 4, 2, 0.0) == pytest.approx(3.0 ** 4)
-    assert plot.chain_lower_bound(3, 4, 2, 0.0) == pytest.approx(3.0 ** 4)
-    assert plot.normal_form_bound(3, 4) == 9.0
-    # the lower bound is below the closed form everywhere (Appendix A.2's inequality)
-    for g in np.linspace(0, 0.99, 23):
-        for m, n, k in ((2, 3, 2), (3, 4, 3), (2, 2, 1)):
-            assert plot.chain_lower_bound(m, n, k, g) <= plot.chain_closed_form_ratio(m, n, k, g) + 1e-12
+def test_reference_curves_pass_through_known_points():
+    # at gamma = 0 the chain is decided at once: the closed form and the lower bound are m^(k(n-2))
+    rows = [{"kind": "family", "m": 3, "n": 4, "k": 2, "gamma": 0.5, "ratio": 10.0}]
+    lines = {line.get_label(): line for line in plot.ratio_vs_gamma(rows).axes[0].get_lines()}
+    closed = next(v for k, v in lines.items() if "closed form" in k)
+    lower = next(v for k, v in lines.items() if "lower bound" in k)
+    assert closed.get_xdata()[0] == 0.0 and closed.get_ydata()[0] == pytest.approx(3.0 ** 4)
+    assert lower.get_ydata()[0] == pytest.approx(3.0 ** 4)
+    # Appendix A.2's inequality: the lower bound stays below the closed form
+    assert np.all(np.nan_to_num(lower.get_ydata(), nan=0.0) <= closed.get_ydata() + 1e-9)
+    nf = next(v for k, v in lines.items() if "normal-form" in k)
+    assert set(nf.get_ydata()) == {9.0}  # m^(n-2)
 
 
 def _check_labelled(fig: Figure) -> None:
