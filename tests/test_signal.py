@@ -17,8 +17,14 @@ from teamgames.evaluate import worst_case_value
 from teamgames.families import chain
 from teamgames.game import TeamGame
 from teamgames.policy import JointPolicy, SignalPolicy
-from teamgames.signal import (chain_signal_policy, finite_signal_report, interval_signal_policy,
-                              observed_signal_value, pure_maxmin_value, round_to_levels)
+from teamgames.signal import (
+    chain_signal_policy,
+    finite_signal_report,
+    interval_signal_policy,
+    observed_signal_value,
+    pure_maxmin_value,
+    round_to_levels,
+)
 
 
 @st.composite
