@@ -74,7 +74,7 @@ _TOP_KEYS = {"format", "name", "solvers", "tol", "time_limit", "family", "random
 _FAMILY_KEYS = {"family", "m", "n", "k", "gamma", "solvers"}
 _RANDOM_KEYS = {"states", "team_actions", "members", "actions", "adversary_actions", "gamma",
                 "successors", "seeds", "solvers"}
-_VERIFY_KEYS = {"claims", "options"}
+_VERIFY_KEYS = {"propositions", "m", "n", "k", "gamma"}
 
 
 @dataclass(frozen=True)
@@ -272,19 +272,28 @@ def _random_tasks(entry: Mapping[str, Any], where: str, base: Mapping[str, Any])
 
 def _verify_tasks(entry: Mapping[str, Any], where: str) -> Iterator[SweepTask]:
     entry = _check_keys(entry, _VERIFY_KEYS, where)
-    claims = entry.get("claims", "all")
-    options = entry.get("options", {})
-    if not isinstance(options, Mapping):
-        raise FormatError(f"{where}.options: expected a table/object")
-    if claims == "all":
-        from . import verify
+    from .verify import PROPOSITIONS
 
-        claims = list(verify.claim_names())
-    for i, c in enumerate(_as_list(claims)):
-        if not isinstance(c, str) or not c:
-            raise FormatError(f"{where}.claims[{i}]: expected a claim name, got {c!r}")
-        suffix = "".join(f":{k}={_fmt(v)}" for k, v in sorted(options.items()))
-        yield SweepTask(f"verify:{c}{suffix}", "verify", {"claim": c, "options": dict(options)})
+    props = entry.get("propositions", "all")
+    props_list = list(PROPOSITIONS) if props == "all" else _as_list(props)
+    for i, prop in enumerate(props_list):
+        if prop not in PROPOSITIONS:
+            raise FormatError(f"{where}.propositions[{i}]: unknown proposition {prop!r} "
+                              f"(choose from {', '.join(PROPOSITIONS)}, or 'all')")
+    ms = _ints(entry.get("m", 2), f"{where}.m", low=1)
+    ns = _ints(entry.get("n", 3), f"{where}.n", low=2)
+    ks = _ints(entry.get("k", 3), f"{where}.k", low=1)
+    gammas: list[str | float | None] = [None] if "gamma" not in entry else list(_gammas(entry["gamma"], f"{where}.gamma"))
+    seen: set[str] = set()
+    for prop, m, n, k, g in itertools.product(props_list, ms, ns, ks, gammas):
+        uses_k = prop in ("prop2", "prop3")
+        tid = (f"verify:{prop}:m={m}:n={n}" + (f":k={k}" if uses_k else "")
+               + (f":gamma={g}" if g is not None else ""))
+        if tid in seen:  # k does not enter prop1 and pou
+            continue
+        seen.add(tid)
+        yield SweepTask(tid, "verify", {"claim": prop, "m": m, "n": n, "k": k if uses_k else None,
+                                        "gamma": g})
 
 
 def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> SweepConfig:
@@ -312,8 +321,12 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> Swe
         successors = 2                         # optional, sparse rows
         seeds = 10                             # 0..9, or an explicit list of seeds
 
-        [[verify]]                             # claims of the paper's registry
-        claims = "all"                         # or a list of names
+        [[verify]]                             # the paper's claims (teamgames verify)
+        propositions = ["prop1", "prop2"]      # or "all" (prop1, prop2, prop3, pou)
+        m = 2
+        n = [3, 4]
+        k = 3                                  # prop2 and prop3 only
+        gamma = "9/10"                         # optional: default, the symbolic statements
 
     Every scalar may be a list; a block expands to the product of its lists.
 
@@ -428,10 +441,14 @@ def _ratio(num: float, den: float) -> float | None:
 
 
 def _run_verify(params: Mapping[str, Any]) -> dict[str, Any]:
-    from . import verify
+    from .verify import verify_report
 
-    outcome = verify.check_claim(params["claim"], **dict(params.get("options", {})))
-    return {"verify_status": outcome.status, "detail": outcome.detail}
+    g = params.get("gamma")
+    rep = verify_report(params["claim"], m=params["m"], n=params["n"], k=params.get("k") or 3,
+                        gamma=None if g is None else _gamma_value(g))
+    statuses = "; ".join(f"{c['claim']}={c['status']}" for c in rep["claims"])
+    return {"cor_value": rep.get("e_cor"), "dec_value": rep.get("e_dec"), "ratio": rep.get("ratio"),
+            "verify_status": "consistent" if rep["consistent"] else "inconsistent", "detail": statuses}
 
 
 def run_task(task: SweepTask) -> dict[str, Any]:
@@ -441,7 +458,9 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     (:func:`teamgames.correlated.solve_correlated`, :func:`teamgames.decentralized.solve_decentralized`),
     recording value, certified bounds, status and time; with both solvers the row also holds the
     ratio ``E_cor / E_dec`` and its certified interval ``[cor_lower / dec_upper, cor_upper / dec_lower]``.
-    Verify tasks record the claim's status.
+    Verify tasks run :func:`teamgames.verify.verify_report` and record whether the toolkit's numbers
+    agree with its proofs (``verify_status``: ``consistent`` or ``inconsistent``), the values it
+    computed, and every claim's status (``detail``).
     """
     if task.kind == "verify":
         return _run_verify(task.params)
@@ -725,7 +744,7 @@ def _group(row: Mapping[str, Any]) -> str:
     if row["kind"] == "random":
         return (f"random S={row['states']} team={row['team_actions']} adv={row['adversary_actions']}"
                 + (f" succ={row['successors']}" if row.get("successors") else ""))
-    return f"verify {row['claim']}"
+    return f"verify {row['claim']} m={row['m']} n={row['n']}" + (f" k={row['k']}" if row.get("k") else "")
 
 
 def summarize_sweep(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -737,7 +756,7 @@ def summarize_sweep(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         One dict per group, in first-seen order, with ``group``, ``tasks``, ``errors``,
         ``ratio_min``, ``ratio_median``, ``ratio_max`` (over rows with a finite ratio; None if none),
         ``certified`` (rows whose solvers all reached ``optimal``), ``verified`` (verify rows whose
-        status is ``"verified"``) and ``mean_seconds``.
+        numbers agree with the proofs) and ``mean_seconds``.
     """
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
@@ -758,7 +777,7 @@ def summarize_sweep(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "ratio_median": statistics.median(ratios) if ratios else None,
             "ratio_max": max(ratios) if ratios else None,
             "certified": certified,
-            "verified": sum(1 for r in rs if r["kind"] == "verify" and r.get("verify_status") == "verified"),
+            "verified": sum(1 for r in rs if r["kind"] == "verify" and r.get("verify_status") == "consistent"),
             "mean_seconds": statistics.fmean(secs) if secs else None,
         })
     return out

@@ -279,3 +279,26 @@ def test_sweep_command_runs_a_config_and_resumes(tmp_path, capsys, monkeypatch):
     bad.write_text(json.dumps({"random": [{"states": 0}]}))
     assert main(["sweep", str(bad)]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_verify_blocks_expand_without_duplicates():
+    cfg = parse_sweep_config({"verify": [{"propositions": ["prop1", "prop2"], "m": 2, "n": [3, 4],
+                                          "k": [2, 3], "gamma": "9/10"}]})
+    ids = [t.task_id for t in cfg.tasks]
+    # prop1 does not depend on k: one task per (m, n); prop2 one per (m, n, k)
+    assert sorted(ids) == sorted(["verify:prop1:m=2:n=3:gamma=9/10", "verify:prop1:m=2:n=4:gamma=9/10"]
+                                 + [f"verify:prop2:m=2:n={n}:k={k}:gamma=9/10" for n in (3, 4) for k in (2, 3)])
+    with pytest.raises(FormatError, match=r"propositions\[0\]"):
+        parse_sweep_config({"verify": [{"propositions": ["prop9"]}]})
+
+
+def test_verify_task_records_the_values_and_every_claim():
+    from teamgames.sweep import run_task
+
+    (task,) = parse_sweep_config({"verify": [{"propositions": "prop1", "m": 2, "n": 3,
+                                              "gamma": "9/10"}]}).tasks
+    out = run_task(task)
+    # Proposition 1's game, m = 2, gamma = 9/10: E_cor = gamma (1/m)^2 / (1 - (1 - 1/m) gamma)^2 = 90/121
+    assert out["cor_value"] == pytest.approx(90 / 121, abs=1e-9)
+    assert out["verify_status"] in ("consistent", "inconsistent")
+    assert "prop1." in out["detail"]
