@@ -151,7 +151,10 @@ def _exact_array(values: Any) -> NDArray[np.object_] | None:
     out = np.empty(arr.shape, dtype=object)
     out_flat = out.reshape(-1)
     for i, x in enumerate(flat):
-        out_flat[i] = to_fraction(x, where="value")
+        try:
+            out_flat[i] = to_fraction(x, where="value")
+        except GameValidationError:
+            return None  # not exact; _float_array reports the bad entry with its field and index
     return out
 
 
@@ -169,11 +172,12 @@ def _float_array(values: Any, *, field_name: str) -> NDArray[np.float64]:
             for i, x in enumerate(flat):
                 if isinstance(x, (list, tuple, np.ndarray)):
                     raise GameValidationError(f"{field_name}: nested lists are ragged")
+                where = f"{field_name}{[int(j) for j in np.unravel_index(i, arr.shape)]}"
                 try:
-                    conv[i] = float(to_fraction(x, where=field_name)) if not isinstance(
+                    conv[i] = float(to_fraction(x, where=where)) if not isinstance(
                         x, (float, np.floating)) else float(x)
                 except OverflowError:
-                    raise GameValidationError(f"{field_name}: entry {x!r} overflows a float") from None
+                    raise GameValidationError(f"{where}: entry {x!r} overflows a float") from None
             arr = conv.reshape(arr.shape)
     try:
         out = np.asarray(arr, dtype=np.float64)
@@ -182,7 +186,7 @@ def _float_array(values: Any, *, field_name: str) -> NDArray[np.float64]:
     bad = ~np.isfinite(out)
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise GameValidationError(f"{field_name}{list(idx)}: {out[idx]!r} is not a finite number")
+        raise GameValidationError(f"{field_name}{list(idx)}: {float(out[idx])!r} is not a finite number")
     return out
 
 
@@ -193,7 +197,7 @@ def _check_prob_entries(values: NDArray[np.float64], *, field_name: str,
         k = int(np.argwhere(bad.reshape(-1))[0][0])
         idx = index_of(k) if index_of is not None else list(np.unravel_index(k, values.shape))
         raise GameValidationError(
-            f"{field_name}{[int(i) for i in idx]}: probability {values.reshape(-1)[k]!r} is outside [0, 1]")
+            f"{field_name}{[int(i) for i in idx]}: probability {float(values.reshape(-1)[k])!r} is outside [0, 1]")
 
 
 @dataclass(frozen=True, eq=False)
@@ -367,7 +371,7 @@ class TeamGame:
             k = int(over_rows[0])
             idx = cls._row_index(k, None, n_states, t_actions, b_actions)
             raise GameValidationError(
-                f"transition{idx}: probabilities sum to {sums[k]!r}, more than 1")
+                f"transition{idx}: probabilities sum to {float(sums[k])!r}, more than 1")
 
         # initial
         init_exact: tuple[Fraction, ...] | None = None
@@ -395,7 +399,7 @@ class TeamGame:
                     raise GameValidationError(
                         f"initial: probabilities sum to {sum(init_exact)}, not 1")
             elif abs(p0.sum() - 1) > FLOAT_SUM_TOL:
-                raise GameValidationError(f"initial: probabilities sum to {p0.sum()!r}, not 1")
+                raise GameValidationError(f"initial: probabilities sum to {float(p0.sum())!r}, not 1")
 
         exact: ExactData | None = None
         if (exact_ok and gamma_exact is not None and init_exact is not None
@@ -414,10 +418,11 @@ class TeamGame:
             states=names,
             team_actions=t_actions,
             adversary_actions=b_actions,
-            reward_matrix=_readonly(np.ascontiguousarray(r.reshape(n_states, n_joint, b_actions))),
+            # copies: the caller's arrays must not alias the immutable game's
+            reward_matrix=_readonly(np.array(r.reshape(n_states, n_joint, b_actions), dtype=np.float64)),
             transition_matrix=P,
             discount=gamma,
-            initial=_readonly(p0),
+            initial=_readonly(np.array(p0, dtype=np.float64)),
             exact=exact,
         )
 
