@@ -12,12 +12,11 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given
 from hypothesis import strategies as st
+from strategies import game_specs, games
 
 import teamgames as tg
 from teamgames.errors import GameValidationError, ResourceLimitError
 from teamgames.game import TeamGame
-
-from strategies import game_specs, games
 
 F = Fraction
 
