@@ -40,6 +40,7 @@ __all__ = [
     "ratio_distribution",
     "sweep_figures",
     "learning_curves",
+    "claim_regions",
     "save_figure",
 ]
 
@@ -269,6 +270,60 @@ def ratio_distribution(rows: Sequence[Row], *, ax: Axes | None = None) -> Figure
     ax.set_ylabel(r"$E_{cor} / E_{dec}$ (ratio, dimensionless)")
     ax.set_title("Price of uncorrelation on random games")
     ax.tick_params(axis="x", labelsize="x-small")
+    _legend(ax)
+    return fig
+
+
+def claim_regions(assessments: Sequence[Any], *, ax: Axes | None = None, title: str | None = None) -> Figure:
+    """Where each claim of the paper holds, as intervals of the discount.
+
+    Parameters
+    ----------
+    assessments
+        :class:`teamgames.verify.Assessment` objects (or their ``to_json()`` dicts), e.g.
+        ``verify.assess("prop2", m, n, k)``: ``holds`` is drawn over the whole of ``[0, 1)``,
+        ``holds-conditionally`` with a ``gamma_bound`` over ``[0, gamma_bound)`` (the conditions of
+        the registry on the discount are of the form ``gamma < bound``; other conditions are drawn
+        hatched over ``[0, 1)`` and spelled out in the label), ``fails`` as a cross.
+    ax
+        Axes to draw on; a new figure if None.
+    title
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    items = [a.to_json() if hasattr(a, "to_json") else dict(a) for a in assessments]
+    if not items:
+        raise ValueError("claim_regions: no assessments")
+    fig, ax = _axes(ax, figsize=(8.0, max(2.5, 0.36 * len(items) + 1.4)))
+    shown: set[str] = set()
+
+    def once(label: str) -> str | None:
+        if label in shown:
+            return None
+        shown.add(label)
+        return label
+    for i, a in enumerate(items):
+        status, bound = a["status"], a.get("gamma_bound")
+        if status == "holds":
+            ax.barh(i, 1.0, left=0.0, color="C2", alpha=0.7, label=once("holds for every $\\gamma$"))
+        elif status == "holds-conditionally" and _finite(bound) and bound > 0:
+            ax.barh(i, bound, left=0.0, color="C0", alpha=0.7,
+                    label=once("holds for $\\gamma$ below the bound"))
+            ax.text(bound, i, f"  {bound:.4g}", va="center", fontsize="x-small")
+        elif status == "holds-conditionally":
+            ax.barh(i, 1.0, left=0.0, color="none", edgecolor="C0", hatch="//",
+                    label=once("holds under a condition not on $\\gamma$"))
+        else:
+            ax.plot([0.02], [i], "x", color="C3", ms=9, mew=2, label=once("fails"))
+    ax.set_yticks(range(len(items)), [a["claim"] for a in items], fontsize="x-small")
+    ax.invert_yaxis()
+    ax.set_xlim(0.0, 1.0)
+    ax.set_xlabel(r"discount $\gamma$ (dimensionless)")
+    ax.set_ylabel("claim")
+    ax.set_title(title or "Where the paper's claims hold")
     _legend(ax)
     return fig
 

@@ -125,3 +125,15 @@ def test_learning_curves_draw_runs_and_equilibrium_lines(tmp_path):
         files.append(str(p))
     assert main(["plot", *files, "-o", str(tmp_path / "curve.png")]) == 0
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_claim_regions_draw_each_status():
+    items = [{"claim": "a", "status": "holds", "gamma_bound": None},
+             {"claim": "b", "status": "holds-conditionally", "gamma_bound": 0.25},
+             {"claim": "c", "status": "fails", "gamma_bound": 0.0}]
+    fig = plot.claim_regions(items)
+    _check_labelled(fig)
+    ax = fig.axes[0]
+    widths = sorted(round(p.get_width(), 9) for p in ax.patches)
+    assert widths == [0.25, 1.0]  # the holding claim over [0, 1), the conditional one below its bound
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["a", "b", "c"]
