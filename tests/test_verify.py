@@ -1,0 +1,153 @@
+"""The claims registry, the verify reports and the ``teamgames verify`` command."""
+
+from __future__ import annotations
+
+import json
+import math
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from teamgames import symbolic as sym
+from teamgames import verify as V
+from teamgames.cli import main
+from teamgames.errors import GameValidationError
+
+try:  # the decentralized stochastic solver is built in parallel; its checks need it
+    from teamgames.decentralized import solve_decentralized  # noqa: F401
+    HAVE_DEC = True
+except ImportError:
+    HAVE_DEC = False
+needs_dec = pytest.mark.skipif(not HAVE_DEC, reason="teamgames.decentralized.solve_decentralized not built yet")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_registry_is_well_formed() -> None:
+    ids = [c.id for c in V.CLAIMS]
+    assert len(ids) == len(set(ids))
+    assert {c.group for c in V.CLAIMS} == set(V.PROPOSITIONS)
+    for c in V.CLAIMS:
+        assert c.status in V.STATUSES
+        assert c.finding and c.statement and c.evidence
+        if c.status == "holds-conditionally":
+            assert c.condition
+        for params in ((2, 3, 2), (1, 2, 1), (3, 4, 5)):
+            a = c.assess(*params, F(1, 2))
+            assert a.claim == c.id and a.status in V.STATUSES
+    assert len(V.claims_for("all")) == len(V.CLAIMS)
+    with pytest.raises(GameValidationError):
+        V.claims_for("prop9")
+
+
+def test_docs_page_is_generated_from_the_registry() -> None:
+    assert (ROOT / "docs" / "claims.md").read_text(encoding="utf-8") == V.claims_markdown()
+
+
+def test_key_findings() -> None:
+    by = {a.claim: a for a in V.assess("prop1", 2, 3, 2, F(9, 10))}
+    # hand-derived: gamma* = (4 - 2 sqrt 2)/(3 - sqrt 2); at 9/10 the ratio is (169/121) < 2
+    assert math.isclose(by["prop1.game-gap"].gamma_bound, (4 - 2 * math.sqrt(2)) / (3 - math.sqrt(2)))
+    assert by["prop1.game-gap"].holds_at_gamma is False
+    assert by["A2.prop1-edec"].status == "fails"
+    assert by["prop1.proof-gap"].gamma_bound < by["prop1.game-gap"].gamma_bound
+    assert {a.claim: a.status for a in V.assess("prop1", 2, 2, 2)}["prop1.statement"] == "fails"
+    assert {a.claim: a.status for a in V.assess("prop1", 1, 4, 2)}["prop1.game-gap"] == "fails"
+    small = {a.claim: a for a in V.assess("prop1", 2, 3, 2, F(1, 2))}
+    assert small["prop1.game-gap"].holds_at_gamma is True
+    p2 = {a.claim: a for a in V.assess("prop2", 3, 4, 5, None)}
+    assert 0.97 < p2["prop2.game-gap"].gamma_bound < 0.98
+
+
+def test_agreement_games() -> None:
+    g = V.agreement_game(2, 3, shift=F(1, 8))
+    assert g.exact is not None and g.exact.reward[0, 0, 0] == F(7, 8) and g.exact.reward[0, 1, 0] == F(-1, 8)
+    r = V.repeated_agreement_game(2, 3, F(1, 2))
+    assert r.n_states == 1 and float(r.transition_matrix.sum()) == r.n_joint * r.adversary_actions
+
+
+@needs_dec
+def test_prop1_report_numbers() -> None:
+    rep = V.verify_report("prop1", m=2, n=3, gamma=F(1, 2), dec_time=1.0)
+    assert rep["consistent"], [c for c in rep["checks"] if not c["ok"]]
+    assert (rep["e_cor_exact"], rep["e_dec_exact"], rep["ratio_exact"]) == ("2/9", "2/25", "25/9")
+    num = rep["numerics"][0]
+    cs, ds = num["correlated_solver"], num["decentralized_solver"]
+    assert cs["lower"] - 1e-9 <= 2 / 9 <= cs["upper"] + 1e-9
+    assert ds["lower"] - 1e-7 <= 2 / 25 <= ds["upper"] + 1e-7
+    assert {c["claim"] for c in rep["claims"]} == {c.id for c in V.claims_for("prop1")}
+
+
+def test_prop3_and_pou_reports() -> None:
+    rep = V.verify_report("prop3", m=2, n=3, k=2, gamma=F(3, 4), samples=2)
+    assert rep["consistent"], [c for c in rep["checks"] if not c["ok"]]
+    fin = {f["levels"]: f for f in rep["finite_signal"]}
+    assert fin[1]["best_value_exact"] == "0" and fin[2]["best_value_exact"] == rep["e_cor_exact"]
+    assert rep["observed_signal"]["pure_maxmin_exact"] == "0"
+    pou = V.verify_report("pou", m=2, n=3, samples=3, dec_time=1.0)
+    assert pou["consistent"], [c for c in pou["checks"] if not c["ok"]]
+    assert pou["ratio_exact"] == "2" and pou["negative_payoffs"]["bound_fails"]
+    assert pou["search"]["worst"]["ratio_at_least"] <= 2 + 1e-6
+
+
+def test_a_disagreement_is_detected(monkeypatch: pytest.MonkeyPatch) -> None:
+    real = sym.chain_value
+
+    def wrong(*a, **kw):  # a closed form off by a factor: the exact checks must notice
+        return real(*a, **kw) * F(101, 100)
+
+    monkeypatch.setattr(sym, "chain_value", wrong)
+    rep = V.verify_report("prop3", m=2, n=3, k=2, gamma=F(1, 2), samples=0)
+    assert not rep["consistent"]
+
+
+@needs_dec
+def test_cli_json_and_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", "prop2", "--m", "2", "--n", "3", "--k", "2", "--gamma", "9/10",
+                 "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("proposition", "params", "e_cor", "e_dec", "ratio", "claims"):
+        assert key in data
+    assert data["e_cor_exact"] == str(sym.chain_value(2, 3, 2, F(9, 10)))
+    assert all({"claim", "status", "condition", "gamma_bound"} <= set(c) for c in data["claims"])
+
+
+def test_cli_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["verify", "prop1", "--gamma", "3/2"], ["verify", "prop1", "--n", "1"],
+                 ["verify", "prop9"], ["verify", "prop2", "--gamma", "x/2"],
+                 ["verify", "pou", "--samples", "-1"], ["verify", "prop1", "--dec-time", "0"]):
+        with pytest.raises(SystemExit) as exc:
+            code = main(argv)
+            raise SystemExit(code)
+        assert exc.value.code == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1
+
+
+@needs_dec
+def test_cli_text_all(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", "all", "--m", "2", "--n", "3", "--k", "2", "--samples", "1"]) == 0
+    out = capsys.readouterr().out
+    for cid in ("prop1.game-gap", "prop2.statement", "prop3.statement", "sec4.1.pou-bound"):
+        assert cid in out
+    assert "verdict: the toolkit's numbers agree" in out
+
+
+@needs_dec
+@given(m=st.integers(1, 2), n=st.integers(2, 3), k=st.integers(1, 3), j=st.integers(1, 19))
+@settings(max_examples=6)
+def test_closed_forms_against_both_solvers(m: int, n: int, k: int, j: int) -> None:
+    from teamgames.correlated import solve_correlated
+    from teamgames.families import chain
+
+    g = F(j, 20)
+    game = chain(m, n, k, g)
+    rc = solve_correlated(game)
+    rd = solve_decentralized(game, time_limit=5.0)
+    e_cor, e_dec = float(sym.chain_value(m, n, k, g)), float(sym.chain_value(m, n, k, g, equilibrium="decentralized"))
+    assert rc.lower - 1e-9 <= e_cor <= rc.upper + 1e-9
+    assert rd.lower - 1e-7 <= e_dec <= rd.upper + 1e-7
+    assert rd.upper <= rc.upper + 1e-9
