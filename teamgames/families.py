@@ -131,7 +131,12 @@ def normal_form(payoff: Any, *, name: str = "normal-form") -> TeamGame:
     >>> g.team_actions, g.adversary_actions
     ((2,), 2)
     """
-    arr = np.array(payoff, dtype=object)
+    try:
+        arr = np.array(payoff, dtype=object)
+    except ValueError:
+        raise GameValidationError("payoff: nested lists are ragged") from None
+    if any(isinstance(x, (list, tuple, np.ndarray)) for x in arr.reshape(-1)):
+        raise GameValidationError("payoff: nested lists are ragged")
     if arr.ndim < 2:
         raise GameValidationError(
             f"payoff: expected shape [m_1, ..., m_T, m_adv] with at least one team member, "
