@@ -19,9 +19,9 @@ from typing import Any, Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from ._rng import RngLike, as_generator
 from .errors import GameValidationError, ResourceLimitError
 from .game import MAX_DENSE_ENTRIES, MAX_JOINT_ROWS, TeamGame, to_fraction
-from ._rng import RngLike, as_generator
 
 __all__ = ["chain", "prop1", "normal_form", "random_game", "parse_discount"]
 
