@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; return the exit code."""
-    from .errors import SolverError, TeamGamesError, NotCertifiedError
+    from .errors import NotCertifiedError, SolverError, TeamGamesError
 
     parser = build_parser()
     args = parser.parse_args(argv)
