@@ -68,7 +68,7 @@ def _as_distributions(values: Any, *, what: str, shape: tuple[int, ...] | None =
     neg = (arr < 0) | (arr > 1)
     if neg.any():
         idx = np.argwhere(neg)[0].tolist()
-        raise PolicyValidationError(f"{what}{idx}: probability {arr[tuple(idx)]!r} outside [0, 1]")
+        raise PolicyValidationError(f"{what}{idx}: probability {float(arr[tuple(idx)])!r} outside [0, 1]")
     if exact is not None:
         sums = np.asarray(exact.sum(axis=-1), dtype=object)  # 0-d for a single distribution
         for idx in np.ndindex(sums.shape):
@@ -81,7 +81,7 @@ def _as_distributions(values: Any, *, what: str, shape: tuple[int, ...] | None =
         if off.any():
             idx = np.argwhere(off)[0].tolist()
             raise PolicyValidationError(
-                f"{what}{idx}: probabilities sum to {sums[tuple(idx)]!r}, not 1")
+                f"{what}{idx}: probabilities sum to {float(sums[tuple(idx)])!r}, not 1")
     arr.flags.writeable = False
     if exact is not None:
         exact.flags.writeable = False
