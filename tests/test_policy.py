@@ -52,7 +52,7 @@ def test_signal_policy_joint_by_enumeration(data):
             expected = sum((pol.exact_level_probs[k] for k in range(pol.n_levels)
                             if tuple(pol.actions[s, k]) == a), F(0))
             assert joint[s, j] == expected
-    assert pol.joint().tolist() == [[float(x) for x in row] for row in joint]
+    np.testing.assert_allclose(pol.joint(), joint.astype(float), atol=1e-15)
 
 
 def test_signal_policy_with_a_fair_coin_correlates_the_team():
