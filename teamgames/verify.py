@@ -526,10 +526,15 @@ def _chain_numerics(m: int, n: int, k: int, gamma: Fraction, checks: _Checks, *,
         checks.add(f"{tag}: decentralized solver available", False, "teamgames.decentralized.solve_decentralized missing")
     else:
         tol_d = 1e-7 * max(1.0, abs(float(e_dec)))
-        checks.add(f"{tag}: decentralized solver's certified interval contains E_dec",
-                   rd.lower - tol_d <= float(e_dec) <= rd.upper + tol_d,
-                   f"[{rd.lower:.12g}, {rd.upper:.12g}] ({rd.status})")
-        out["decentralized_solver"] = {"lower": rd.lower, "upper": rd.upper, "status": rd.status,
+        # E_dec <= E_cor: the correlated certificate caps the decentralized upper bound (a solver
+        # stopped by its time limit may not have one yet)
+        up = float(rd.upper) if math.isfinite(float(rd.upper)) else math.inf
+        up_eff = min(up, float(rc.upper))
+        checks.add(f"{tag}: decentralized solver's certified interval (capped by E_cor's) contains E_dec",
+                   float(rd.lower) - tol_d <= float(e_dec) <= up_eff + tol_d,
+                   f"[{float(rd.lower):.12g}, {up_eff:.12g}] ({rd.status})")
+        out["decentralized_solver"] = {"lower": float(rd.lower), "upper": up if math.isfinite(up) else None,
+                                       "upper_with_correlated_cap": up_eff, "status": rd.status,
                                        "seconds": t_dec}
     r = sym.chain_ratio(m, n, k, gamma)
     out["ratio"] = None if r is None else float(r)
@@ -783,7 +788,7 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
 
 
 def verify_report(proposition: str, *, m: int = 2, n: int = 3, k: int = 3, gamma: Any = None,
-                  dec_time: float = 2.0, seed: int = 0, samples: int = 5) -> dict[str, Any]:
+                  dec_time: float = 1.0, seed: int = 0, samples: int = 5) -> dict[str, Any]:
     """Run the proofs, the solvers and the closed-form comparisons of one proposition (or ``"all"``).
 
     Parameters

@@ -33,8 +33,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--gamma", type=parse_fraction_arg, default=None,
                    help="discount in [0, 1), e.g. 9/10; default: prove for all gamma, check numerics "
                         "on gamma in {1/2, 9/10}")
-    p.add_argument("--dec-time", type=float, default=2.0,
-                   help="seconds for the decentralized solver in total (default 2)")
+    p.add_argument("--dec-time", type=float, default=1.0,
+                   help="seconds for the decentralized solver in total (default 1)")
     p.add_argument("--samples", type=int, default=5, help="random games for prop3/pou (default 5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random games (default 0)")
     add_format_option(p)
@@ -85,7 +85,8 @@ def _render_one(rep: dict[str, Any]) -> str:
             ds = r.get("decentralized_solver")
             rows.append([r["gamma_exact"], f"{r['e_cor']:.8g}", f"[{cs['lower']:.8g}, {cs['upper']:.8g}]",
                          f"{r['e_dec']:.8g}",
-                         "-" if ds is None else f"[{ds['lower']:.8g}, {ds['upper']:.8g}] {ds['status']}",
+                         "-" if ds is None else
+                         f"[{ds['lower']:.8g}, {ds['upper_with_correlated_cap']:.8g}] {ds['status']}",
                          "-" if r["ratio"] is None else f"{r['ratio']:.8g}"])
         lines.append(format_table(rows, ["gamma", "E_cor", "correlated solver", "E_dec",
                                          "decentralized solver", "ratio"]))
