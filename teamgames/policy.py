@@ -188,7 +188,9 @@ class ProductPolicy(_PolicyBase):
         n_s = {a.shape[0] for a in fl}
         if len(n_s) != 1:
             raise PolicyValidationError("product policy: members disagree on the number of states")
-        exact = tuple(ex) if all(e is not None for e in ex) else None  # type: ignore[arg-type]
+        exact: tuple[NDArray[np.object_], ...] | None = None
+        if all(e is not None for e in ex):
+            exact = tuple(e for e in ex if e is not None)
         return cls(marginals=tuple(fl), exact_marginals=exact)
 
     @property
@@ -212,8 +214,8 @@ class ProductPolicy(_PolicyBase):
                 out = (out[:, :, None] * m[:, None, :]).reshape(out.shape[0], -1)
             return out
         out_f = self.marginals[0]
-        for m in self.marginals[1:]:
-            out_f = (out_f[:, :, None] * m[:, None, :]).reshape(out_f.shape[0], -1)
+        for mf in self.marginals[1:]:
+            out_f = (out_f[:, :, None] * mf[:, None, :]).reshape(out_f.shape[0], -1)
         return out_f
 
 
