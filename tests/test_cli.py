@@ -42,6 +42,14 @@ def _cli(*argv: str) -> subprocess.CompletedProcess[str]:
 
 
 # ---------------------------------------------------------------------------- end to end, subprocess
+def test_installed_entry_point_help():
+    exe = Path(sys.executable).parent / "teamgames"
+    if not exe.exists():
+        pytest.skip("the teamgames entry point is not installed next to this interpreter")
+    res = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "usage: teamgames" in res.stdout
+
+
 def test_help_works_as_a_subprocess():
     res = _cli("--help")
     assert res.returncode == 0 and "game" in res.stdout and "evaluate" in res.stdout
