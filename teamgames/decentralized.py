@@ -1,0 +1,1275 @@
+"""Certified decentralized (product-strategy) team values: per stage and for whole stochastic games.
+
+The stage problem
+-----------------
+In one state with stage payoffs ``Q(a, b)`` (``a = (a_1, .., a_T)`` the joint team action, ``b`` the
+adversary's action) the members of a decentralized team randomize independently, so the team's
+max-min value is
+
+.. math::
+
+    \\operatorname{val}_{\\mathrm{dec}}(Q) \\;=\\; \\max_{x_1 \\in \\Delta(m_1), \\dots, x_T \\in \\Delta(m_T)}
+    \\;\\min_{b} \\; \\sum_{a} \\Big(\\prod_{i=1}^{T} x_i(a_i)\\Big)\\, Q(a, b),
+
+the team-maxmin equilibrium of von Stengel & Koller (1997).  The objective is multilinear and the
+problem is nonconvex; computing it is NP-hard in general (Hansen, Hansen, Miltersen & Sørensen
+2008; Basilico, Celli, De Nittis & Gatti 2017) and its value can be irrational.  With one member it is
+a linear program and equals the correlated value.
+
+:func:`solve_stage_decentralized` computes it globally by spatial branch and bound over boxes
+``l_i <= x_i <= u_i`` of the members' mixed strategies:
+
+* **Relaxation (upper bound).**  A joint distribution ``w(a)`` with marginals ``x_i`` and
+  ``y_{-i}(a_{-i}) = sum_{a_i} w(a)`` replaces the product; every product ``w(a) = x_i(a_i)
+  y_{-i}(a_{-i})`` is relaxed by its four McCormick (1976) inequalities on the box, which are the
+  level-one reformulation-linearization (RLT) constraints of Sherali & Adams (1990): products of the
+  bound factors ``(x_i(a_i) - l_i(a_i))``, ``(u_i(a_i) - x_i(a_i))`` with those of ``y_{-i}``, whose
+  bounds are the products of the other members' bounds.  The LP
+  ``max v  s.t.  v <= sum_a w(a) Q(a, b)  for all b`` over this polytope bounds the box from above;
+  without boxes it is the correlated LP.  Its gap shrinks with the product of the box widths, so the
+  bound converges quadratically near an optimum.
+* **Soundness against rounding.**  The LP optimum itself is never trusted: from HiGHS' dual
+  multipliers ``y`` the weak-duality bound ``sum_r h_r(y_r) + sum_j max_{z_j in [lo_j, hi_j]}
+  (c - A^T y)_j z_j`` is evaluated (valid for *every* ``y``; the approach of Neumaier & Shcherbina
+  2004) with a margin covering the floating-point error of that evaluation.
+* **Primal side (lower bound).**  Alternating exact best responses: with the other members fixed,
+  a member's problem is the matrix game ``max_{x_i} min_b x_i^T R_i`` (an LP), so the value never
+  decreases; started from the uniform profile, the pure profiles of the first ``T - 1`` members and
+  random profiles, and at every node from the relaxation's marginals (the last member's best
+  response to the others is exact).  The returned strategies are rounded to rationals and their value
+  ``min_b sum_a prod_i x_i(a_i) Q(a, b)`` is evaluated in exact rational arithmetic: ``lower`` is that
+  number, rounded down.
+* **Search.**  Best-bound node selection; branching on the member-action ``(i, a_i)`` whose product
+  constraint the relaxation violates most, at the relaxation's value (kept inside the middle half
+  of the edge); boxes are tightened against the simplex (``u_i(a) <= 1 - sum_{a' != a} l_i(a')``).
+  The solve ends when ``upper - lower <= tol * max(1, max Q - min Q)`` (status ``"optimal"``), or at
+  the time or node limit with the gap reached.
+
+The stochastic game
+-------------------
+:func:`solve_decentralized` finds an optimal *stationary* product policy and certifies its value.
+Write :math:`Q_V(s, a, b) = r(s, a, b) + \\gamma \\sum_{s'} P(s' \\mid s, a, b) V(s')` and
+
+.. math::
+
+    (\\mathcal{T} V)(s) = \\operatorname{val}_{\\mathrm{dec}}(Q_V(s, \\cdot, \\cdot)), \\qquad
+    (\\mathcal{T}_\\pi V)(s) = \\min_b \\sum_a \\pi(a \\mid s)\\, Q_V(s, a, b).
+
+Both operators are monotone and, because rows of ``P`` are (sub-)stochastic, satisfy
+``T(V + c 1) <= T V + gamma c 1`` for ``c >= 0``: they are ``gamma``-contractions.  ``T_pi`` has the
+worst-case value ``V_pi`` of the stationary policy ``pi`` as its fixed point (the adversary's
+best-response MDP, :func:`teamgames.evaluate.worst_case_value`), and ``T`` has a fixed point ``V*``.
+
+* ``V_pi <= V*`` for every stationary product policy ``pi``: ``V_pi = T_pi V_pi <= T V_pi`` and
+  iterating the monotone ``T`` gives ``V_pi <= T^k V_pi -> V*``.
+* ``V*`` is attained: a product policy ``pi*`` greedy at ``V*`` (it exists, the stage maxima are
+  attained on compact sets) has ``T_{pi*} V* = V*``, hence ``V_{pi*} = V*``.
+
+So ``E_dec = max over stationary product policies of V_pi = V*``.  **Upper bound.**  Let ``U(s) >=
+(T V)(s)`` be certified stage upper bounds at any ``V``, and ``delta = max_s (U(s) - V(s))^+``.  With
+``c = delta / (1 - gamma)`` and ``W = V + c 1``: ``T W <= T V + gamma c <= V + delta + gamma c = W``,
+so ``V* <= T^k W <= W``; applying ``T`` once more, ``V* = T V* <= T W <= U + gamma c``.  Hence
+``V*(s) <= U(s) + gamma delta / (1 - gamma)`` componentwise.  **Lower bound.**  The returned policy's
+own certified worst-case value (exact in rationals for exact games).
+
+The outer loop is policy iteration for the team (Hoffman & Karp 1966): solve the stage problems at
+``V_k = V_{pi_k}`` (warm-started at ``pi_k``), take the greedy product policy ``pi_{k+1}``, evaluate
+it exactly, repeat.  ``T_{pi_{k+1}} V_k = T V_k >= T_{pi_k} V_k = V_k`` gives ``V_{pi_{k+1}} >= V_k``
+(up to the stage tolerance), and the same stage solves yield the upper bound above, so every sweep
+is certified.  Stage tolerances start loose and tighten to ``tol (1 - gamma) / 2``, the level at
+which the upper bound meets the lower one.
+
+Why stationary Markov product policies.  The adversary observes the state and the whole history
+of *actions*, never the members' private randomness, and the members do not communicate.  Against
+that adversary the value of the game played with stationary product policies is ``V*`` above.
+Allowing members to condition on the public history (or on their own past actions, which are part
+of it) cannot help the team in the max-min sense in which the adversary best-responds to a committed
+team policy: once the team's behaviour at a history is a product distribution, the continuation is
+again a game of the same kind, and the Bellman recursion with the operator ``T`` (whose maximization
+is over product distributions at the *current* state only) is the same at every history, so the
+optimum over history-dependent product behaviour policies is also the fixed point ``V*`` and is
+attained by a stationary Markov one.  The qualification: this holds for team policies that are
+*products at every history* (each member's randomization independent of the others' given the public
+history).  Members that remember their own *realized private* draws, or share a signal hidden from
+the adversary, are correlated through that memory and can do better, up to ``E_cor`` (Proposition 3
+of the paper; :class:`teamgames.policy.SignalPolicy`).
+
+References
+----------
+.. [vSK97] B. von Stengel and D. Koller, "Team-maxmin equilibria", Games and Economic Behavior
+   21 (1997) 309-321.
+.. [BCDG17] N. Basilico, A. Celli, G. De Nittis and N. Gatti, "Team-maxmin equilibrium: efficiency
+   bounds and algorithms", AAAI 2017.
+.. [HHMS08] K. A. Hansen, T. D. Hansen, P. B. Miltersen and T. B. Sørensen, "Approximability and
+   parameterized complexity of minmax values", WINE 2008.
+.. [McC76] G. P. McCormick, "Computability of global solutions to factorable nonconvex programs:
+   Part I", Mathematical Programming 10 (1976) 147-175.
+.. [SA90] H. D. Sherali and W. P. Adams, "A hierarchy of relaxations between the continuous and
+   convex hull representations for zero-one programming problems", SIAM J. Discrete Math. 3 (1990).
+.. [NS04] A. Neumaier and O. Shcherbina, "Safe bounds in linear and mixed-integer linear
+   programming", Mathematical Programming 99 (2004) 283-296.
+.. [HK66] A. J. Hoffman and R. M. Karp, "On nonterminating stochastic games", Management Science
+   12 (1966) 359-370.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from ._rng import RngLike, as_generator
+from .errors import GameValidationError, SolverError
+from .exact import rationalize_distribution
+from .game import TeamGame
+from .policy import ProductPolicy, uniform_product_policy
+from .results import SolveResult
+
+__all__ = [
+    "StageSolution",
+    "solve_stage_decentralized",
+    "stage_value",
+    "solve_decentralized",
+]
+
+_EPS = float(np.finfo(np.float64).eps)
+_INF = math.inf
+
+
+# ============================================================================ results
+@dataclass(frozen=True, eq=False)
+class StageSolution:
+    """A certified solve of one decentralized stage problem ``max_x min_b sum_a prod_i x_i Q``.
+
+    Attributes
+    ----------
+    value
+        The value of the returned strategies (equal to ``lower``).
+    lower
+        ``min_b sum_a prod_i x_i(a_i) Q(a, b)`` at the returned strategies, evaluated in exact
+        rational arithmetic and rounded down.
+    upper
+        A sound upper bound on the stage's decentralized value.
+    strategies
+        One float array per member, shape ``(m_i,)``.
+    exact_strategies
+        The same as tuples of Fractions summing to exactly one (the strategies actually evaluated).
+    exact_lower
+        The exact value of ``exact_strategies``.
+    status
+        ``"optimal"`` (``upper - lower <= tol``), ``"time_limit"`` or ``"iteration_limit"`` (node
+        limit).
+    nodes
+        Branch-and-bound nodes whose relaxation was solved.
+    seconds
+        Wall time.
+    info
+        Diagnostics: the root bound, the absolute tolerance, relaxation failures.
+    """
+
+    value: float
+    lower: float
+    upper: float
+    strategies: tuple[NDArray[np.float64], ...]
+    exact_strategies: tuple[tuple[Fraction, ...], ...]
+    exact_lower: Fraction
+    status: str
+    nodes: int
+    seconds: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def gap(self) -> float:
+        """``upper - lower``."""
+        return float(self.upper - self.lower)
+
+
+# ============================================================================ small helpers
+def _float_below(q: Fraction) -> float:
+    f = float(q)
+    if Fraction(f) > q:
+        f = math.nextafter(f, -_INF)
+    return f
+
+
+def _float_above(q: Fraction) -> float:
+    f = float(q)
+    if Fraction(f) < q:
+        f = math.nextafter(f, _INF)
+    return f
+
+
+def _as_stage_tensor(Q: Any, team_actions: Sequence[int] | None) -> NDArray[np.float64]:
+    """Validate ``Q`` and return it with one axis per member: shape ``(m_1, .., m_T, B)``."""
+    try:
+        arr = np.asarray(Q, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise GameValidationError("Q: entries must be numbers") from None
+    if arr.ndim < 2:
+        raise GameValidationError(f"Q: expected shape (J, B) or (m_1, .., m_T, B), got {list(arr.shape)}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise GameValidationError(f"Q{np.argwhere(bad)[0].tolist()}: not a finite number")
+    if team_actions is None:
+        dims = tuple(int(d) for d in arr.shape[:-1])
+    else:
+        dims = tuple(int(m) for m in team_actions)
+        if not dims or any(isinstance(m, bool) or m < 1 for m in dims):
+            raise GameValidationError(f"team_actions: expected positive action counts, got {list(dims)}")
+        if arr.ndim == 2 and arr.shape[0] == math.prod(dims):
+            pass
+        elif tuple(arr.shape[:-1]) != dims:
+            raise GameValidationError(
+                f"Q: shape {list(arr.shape)} does not fit team_actions {list(dims)}")
+    if any(d < 1 for d in arr.shape):
+        raise GameValidationError(f"Q: every dimension must be at least 1, got {list(arr.shape)}")
+    return np.ascontiguousarray(arr.reshape(*dims, arr.shape[-1]))
+
+
+def stage_value(Q: Any, strategies: Sequence[Any], team_actions: Sequence[int] | None = None) -> float:
+    """``min_b sum_a prod_i x_i(a_i) Q(a, b)``: the worst-case stage payoff of a product strategy.
+
+    Parameters
+    ----------
+    Q
+        Stage payoffs, shape ``(J, B)`` (flat joint actions, C order) or ``(m_1, .., m_T, B)``.
+    strategies
+        One mixed strategy per member.
+    team_actions
+        The members' action counts (needed for a flat ``Q``).
+
+    Examples
+    --------
+    >>> stage_value([[[1, 0], [0, 0]], [[0, 0], [0, 1]]], [[0.5, 0.5], [0.5, 0.5]])
+    0.25
+    """
+    Qt = _as_stage_tensor(Q, team_actions)
+    xs = [np.asarray(x, dtype=np.float64) for x in strategies]
+    if len(xs) != Qt.ndim - 1 or any(x.shape != (d,) for x, d in zip(xs, Qt.shape[:-1], strict=True)):
+        raise GameValidationError("strategies: expected one strategy of length m_i per member")
+    return float(_payoff_vector(Qt, xs).min())
+
+
+def _payoff_vector(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """``sum_a prod_i x_i(a_i) Q(a, .)``, shape ``(B,)``."""
+    out = Qt
+    for x in xs:
+        out = np.tensordot(x, out, axes=(0, 0))
+    return out
+
+
+def _exact_value(Qt: NDArray[np.float64], xs: Sequence[Sequence[Fraction]]) -> Fraction:
+    """``min_b sum_a prod_i x_i(a_i) Q(a, b)`` in exact rational arithmetic (``Q`` read exactly)."""
+    dims = Qt.shape[:-1]
+    B = Qt.shape[-1]
+    Qf = Qt.reshape(-1, B)
+    totals = [Fraction(0)] * B
+    for j, a in enumerate(itertools.product(*[range(d) for d in dims])):
+        p = Fraction(1)
+        for x, ai in zip(xs, a, strict=True):
+            p *= x[ai]
+            if not p:
+                break
+        if not p:
+            continue
+        row = Qf[j]
+        for b in range(B):
+            totals[b] += p * Fraction(float(row[b]))
+    return min(totals)
+
+
+# ============================================================================ LP kernel
+class _LP:
+    """A reusable HiGHS instance with status checks and a rounding-safe dual bound."""
+
+    def __init__(self) -> None:
+        import highspy
+
+        self._hs = highspy
+        self.h = highspy.Highs()
+        self.h.setOptionValue("output_flag", False)
+        self.h.setOptionValue("log_to_console", False)
+        self.h.setOptionValue("threads", 1)
+        # tight tolerances keep the dual bound close to the optimum (it is sound regardless)
+        self.h.setOptionValue("primal_feasibility_tolerance", 1e-10)
+        self.h.setOptionValue("dual_feasibility_tolerance", 1e-10)
+        self.h.setOptionValue("presolve", "off")
+        self.failures = 0
+        self.last_basis: Any = None
+
+    def solve(self, *, c: NDArray[np.float64], A: sp.csr_array, row_lo: NDArray[np.float64],
+              row_hi: NDArray[np.float64], col_lo: NDArray[np.float64], col_hi: NDArray[np.float64],
+              safe: bool, basis: Any = None) -> tuple[NDArray[np.float64], float] | None:
+        """Maximize ``c z`` over ``row_lo <= A z <= row_hi``, ``col_lo <= z <= col_hi``.
+
+        Returns ``(z, bound)`` where ``bound`` is a rounding-safe upper bound on the optimum when
+        ``safe`` (else HiGHS' objective), or None if HiGHS did not report an optimal solution.
+        """
+        hs = self._hs
+        lp = hs.HighsLp()
+        n_row, n_col = A.shape
+        lp.num_col_ = n_col
+        lp.num_row_ = n_row
+        lp.col_cost_ = c
+        lp.col_lower_ = col_lo
+        lp.col_upper_ = col_hi
+        lp.row_lower_ = np.where(np.isfinite(row_lo), row_lo, -hs.kHighsInf)
+        lp.row_upper_ = np.where(np.isfinite(row_hi), row_hi, hs.kHighsInf)
+        lp.sense_ = hs.ObjSense.kMaximize
+        lp.a_matrix_.format_ = hs.MatrixFormat.kRowwise
+        lp.a_matrix_.num_col_ = n_col
+        lp.a_matrix_.num_row_ = n_row
+        lp.a_matrix_.start_ = A.indptr
+        lp.a_matrix_.index_ = A.indices
+        lp.a_matrix_.value_ = A.data
+        h = self.h
+        h.clearSolver()
+        h.passModel(lp)
+        if basis is not None:
+            h.setBasis(basis)  # a parent's basis: same rows and columns, new coefficients
+        h.run()
+        if h.getModelStatus() != hs.HighsModelStatus.kOptimal:
+            self.failures += 1
+            return None
+        sol = h.getSolution()
+        z = np.asarray(sol.col_value, dtype=np.float64)
+        self.last_basis = h.getBasis() if safe else None
+        if not safe:
+            return z, float(h.getInfo().objective_function_value)
+        y = np.asarray(sol.row_dual, dtype=np.float64)
+        bound = min(_safe_dual_bound(c, A, row_lo, row_hi, col_lo, col_hi, y),
+                    _safe_dual_bound(c, A, row_lo, row_hi, col_lo, col_hi, -y))
+        if not math.isfinite(bound):
+            self.failures += 1
+            return None
+        return z, bound
+
+
+def _safe_dual_bound(c: NDArray[np.float64], A: sp.csr_array, row_lo: NDArray[np.float64],
+                     row_hi: NDArray[np.float64], col_lo: NDArray[np.float64],
+                     col_hi: NDArray[np.float64], y: NDArray[np.float64]) -> float:
+    """A rounding-safe weak-duality bound on ``max c z`` (Neumaier & Shcherbina 2004).
+
+    For any multipliers ``y``, ``c z = y^T A z + d^T z`` with ``d = c - A^T y``; maximizing each term
+    over the row range and the column box gives ``sum_r max_{t in [lo_r, hi_r]} y_r t +
+    sum_j max_{z_j in [lo_j, hi_j]} d_j z_j``.  Multipliers pointing at an infinite side are set to
+    zero.  The floating-point error of the evaluation is bounded by ``k * eps * (sum of absolute
+    terms)`` with ``k`` the number of operations, which is added.
+    """
+    y = np.where(y > 0, np.where(np.isfinite(row_hi), y, 0.0), np.where(np.isfinite(row_lo), y, 0.0))
+    h = np.where(y > 0, y * np.where(np.isfinite(row_hi), row_hi, 0.0),
+                 y * np.where(np.isfinite(row_lo), row_lo, 0.0))
+    d = c - A.T @ y
+    g = np.maximum(d * col_lo, d * col_hi)
+    total = float(h.sum() + g.sum())
+    absA = abs(A)
+    scale = float(np.abs(h).sum() + ((np.abs(c) + absA.T @ np.abs(y))
+                                     * np.maximum(np.abs(col_lo), np.abs(col_hi))).sum())
+    k = A.nnz + A.shape[0] + 2 * A.shape[1] + 8
+    return total + 4.0 * k * _EPS * scale + 1e-300
+
+
+# ============================================================================ the relaxation
+class _Relaxation:
+    """The McCormick/RLT relaxation of one stage problem, with fixed sparsity and box-dependent values.
+
+    Columns: ``w(a)`` (J), ``v`` (1), then the marginal ``w_S(a_S)`` of every proper subset ``S`` of
+    the members (``w_{i} = x_i``).  Rows: ``sum w = 1``; ``v <= sum_a w(a) Q(a, b)`` for every ``b``;
+    the marginal definitions ``w_S(a_S) = sum_{a' : a'_S = a_S} w(a')``; and, for every subset ``S``
+    with at least two members and every ``i`` in ``S``, the four McCormick inequalities of the
+    product ``w_S(a_S) = x_i(a_i) w_{S - i}(a_{S - i})`` on the box (the bounds of a marginal are the
+    products of its members' bounds).  This is a level-one RLT hierarchy over the members: each
+    product of a member's strategy with the joint play of a group of others is linearized.
+    """
+
+    def __init__(self, Qt: NDArray[np.float64],
+                 orders: Sequence[tuple[tuple[int, int], tuple[int, int]]] = ()) -> None:
+        self.dims = tuple(int(d) for d in Qt.shape[:-1])
+        T = len(self.dims)
+        self.T = T
+        J = math.prod(self.dims)
+        B = int(Qt.shape[-1])
+        self.J, self.B = J, B
+        Qf = Qt.reshape(J, B)
+        self.qmin, self.qmax = float(Qf.min()), float(Qf.max())
+        joint = np.indices(self.dims).reshape(T, J).T  # (J, T)
+        self.joint = joint
+        full = tuple(range(T))
+        subsets = [S for r in range(1, T) for S in itertools.combinations(full, r)]
+        self.off: dict[tuple[int, ...], int] = {full: 0}
+        self.acts: dict[tuple[int, ...], NDArray[np.int64]] = {full: joint}
+        col = J + 1
+        for S in subsets:
+            self.off[S] = col
+            self.acts[S] = np.indices([self.dims[k] for k in S]).reshape(len(S), -1).T
+            col += math.prod(self.dims[k] for k in S)
+        self.subsets = subsets
+        self.n_col = col
+        self.x_off = [self.off[(i,)] for i in range(T)]
+
+        def flat(S: tuple[int, ...], acts_T: NDArray[np.int64]) -> NDArray[np.int64]:
+            """Flat index within block S of the restriction of action tuples (rows of acts_T)."""
+            if len(S) == 0:
+                return np.zeros(acts_T.shape[0], dtype=np.int64)
+            return np.ravel_multi_index(tuple(acts_T[:, k] for k in range(acts_T.shape[1])),
+                                        [self.dims[k] for k in S]).astype(np.int64)
+
+        rows: list[NDArray[np.int64]] = []
+        cols: list[NDArray[np.int64]] = []
+        vals: list[NDArray[np.float64]] = []
+        lo: list[NDArray[np.float64]] = []
+        hi: list[NDArray[np.float64]] = []
+        r = 0
+        rows.append(np.zeros(J, np.int64))
+        cols.append(np.arange(J))
+        vals.append(np.ones(J))
+        lo.append(np.ones(1))
+        hi.append(np.ones(1))
+        r += 1
+        for b in range(B):
+            rows.append(np.full(J + 1, r, np.int64))
+            cols.append(np.arange(J + 1))
+            vals.append(np.concatenate([-Qf[:, b], [1.0]]))
+            lo.append(np.array([-_INF]))
+            hi.append(np.zeros(1))
+            r += 1
+        for S in subsets:
+            n_S = self.acts[S].shape[0]
+            e = flat(S, joint[:, list(S)])  # block entry of each joint action
+            rows.append(r + e)
+            cols.append(np.arange(J))
+            vals.append(-np.ones(J))
+            rows.append(r + np.arange(n_S))
+            cols.append(self.off[S] + np.arange(n_S))
+            vals.append(np.ones(n_S))
+            lo.append(np.zeros(n_S))
+            hi.append(np.zeros(n_S))
+            r += n_S
+        # symmetry-breaking orders x_i(a) >= x_k(c) (a fundamental domain of the payoff's symmetries)
+        for (i, a), (k, c) in orders:
+            rows.append(np.array([r, r], np.int64))
+            cols.append(np.array([self.off[(i,)] + a, self.off[(k,)] + c]))
+            vals.append(np.array([1.0, -1.0]))
+            lo.append(np.zeros(1))
+            hi.append(np.array([_INF]))
+            r += 1
+        self.n_fixed = r
+        self.fixed_vals = np.concatenate(vals)
+        self.fixed_lo = np.concatenate(lo)
+        self.fixed_hi = np.concatenate(hi)
+        # McCormick blocks: (S, i) for |S| >= 2 (one i when |S| = 2, the product is symmetric)
+        self.mc: list[tuple[tuple[int, ...], int, NDArray[np.int64], NDArray[np.int64]]] = []
+        for S in [*subsets, full]:
+            if len(S) < 2:
+                continue
+            for i in (S[:1] if len(S) == 2 else S):
+                rest = tuple(k for k in S if k != i)
+                aS = self.acts[S]
+                pos_i = S.index(i)
+                a_i = aS[:, pos_i]
+                rest_cols = [S.index(k) for k in rest]
+                y_entry = flat(rest, aS[:, rest_cols])
+                n_S = aS.shape[0]
+                wcol = self.off[S] + np.arange(n_S)
+                ycol = self.off[rest] + y_entry
+                xcol = self.off[(i,)] + a_i
+                rows.append(np.repeat(r + np.arange(4 * n_S), 3))
+                trip = np.stack([wcol, ycol, xcol], axis=1)
+                cols.append(np.repeat(trip[:, None, :], 4, axis=1).reshape(-1))
+                # members' actions of S (for bound products): aS, with S, i, rest positions
+                self.mc.append((S, i, aS, np.asarray(rest_cols, dtype=np.int64)))
+                r += 4 * n_S
+        self.n_row = r
+        all_rows = np.concatenate(rows)
+        all_cols = np.concatenate(cols)
+        order = np.lexsort((all_cols, all_rows))
+        self.perm = order
+        self.csr_indptr = np.searchsorted(all_rows[order], np.arange(self.n_row + 1)).astype(np.int32)
+        self.csr_indices = all_cols[order].astype(np.int32)
+        self.c = np.zeros(self.n_col)
+        self.c[J] = 1.0
+        self.orders = tuple(orders)
+
+    # ---------------------------------------------------------------- one node
+    def build(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]
+              ) -> dict[str, Any]:
+        """The LP of the box ``lows <= x <= ups`` as keyword arguments of :meth:`_LP.solve`."""
+        J = self.J
+        col_lo = np.zeros(self.n_col)
+        col_hi = np.ones(self.n_col)
+
+        def bounds(S: tuple[int, ...], aS: NDArray[np.int64]) -> tuple[NDArray[np.float64],
+                                                                      NDArray[np.float64]]:
+            L = np.ones(aS.shape[0])
+            U = np.ones(aS.shape[0])
+            for p, k in enumerate(S):
+                L = L * lows[k][aS[:, p]]
+                U = U * ups[k][aS[:, p]]
+            return L, np.minimum(U, 1.0)
+
+        for S in self.subsets:
+            L, U = bounds(S, self.acts[S])
+            o = self.off[S]
+            col_lo[o:o + L.size] = L
+            col_hi[o:o + U.size] = U
+        Lw, Uw = bounds(tuple(range(self.T)), self.joint)
+        col_lo[:J] = Lw
+        col_hi[:J] = Uw
+        col_lo[J], col_hi[J] = self.qmin, self.qmax
+        mc_vals, mc_lo, mc_hi = [], [], []
+        for S, i, aS, rest_cols in self.mc:
+            pos_i = S.index(i)
+            li = lows[i][aS[:, pos_i]]
+            ui = ups[i][aS[:, pos_i]]
+            rest = tuple(S[p] for p in rest_cols)
+            L, U = bounds(rest, aS[:, rest_cols])
+            n = aS.shape[0]
+            one = np.ones(n)
+            # (1) w - l y - L x >= -l L   (2) w - u y - U x >= -u U
+            # (3) w - l y - U x <= -l U   (4) w - u y - L x <= -u L
+            v = np.stack([
+                np.stack([one, -li, -L], axis=1),
+                np.stack([one, -ui, -U], axis=1),
+                np.stack([one, -li, -U], axis=1),
+                np.stack([one, -ui, -L], axis=1),
+            ], axis=1)
+            mc_vals.append(v.reshape(-1))
+            mc_lo.append(np.stack([-li * L, -ui * U, np.full(n, -_INF), np.full(n, -_INF)],
+                                  axis=1).reshape(-1))
+            mc_hi.append(np.stack([np.full(n, _INF), np.full(n, _INF), -li * U, -ui * L],
+                                  axis=1).reshape(-1))
+        vals = np.concatenate([self.fixed_vals, *mc_vals])
+        A = sp.csr_array((vals[self.perm], self.csr_indices, self.csr_indptr),
+                         shape=(self.n_row, self.n_col))
+        row_lo = np.concatenate([self.fixed_lo, *mc_lo])
+        row_hi = np.concatenate([self.fixed_hi, *mc_hi])
+        return {"c": self.c, "A": A, "row_lo": row_lo, "row_hi": row_hi, "col_lo": col_lo,
+                "col_hi": col_hi}
+
+    def split(self, z: NDArray[np.float64]) -> tuple[NDArray[np.float64], list[NDArray[np.float64]]]:
+        """The relaxation's joint ``w`` (clipped, renormalized) and its members' marginals."""
+        w = np.clip(z[:self.J], 0.0, None)
+        s = w.sum()
+        w = w / s if s > 0 else np.full(self.J, 1.0 / self.J)
+        wt = w.reshape(self.dims)
+        margs = []
+        for i in range(self.T):
+            axes = tuple(k for k in range(self.T) if k != i)
+            margs.append(wt.sum(axis=axes) if axes else wt.copy())
+        return w, margs
+
+
+# ============================================================================ primal heuristics
+class _Primal:
+    """Exact best responses and alternating local search for the team's product strategies."""
+
+    def __init__(self, Qt: NDArray[np.float64], lp: _LP) -> None:
+        self.Qt = Qt
+        self.T = Qt.ndim - 1
+        self.dims = Qt.shape[:-1]
+        self.B = Qt.shape[-1]
+        self.lp = lp
+        self.best_value = -_INF
+        self.best: list[NDArray[np.float64]] | None = None
+        self.evaluations = 0
+
+    def value(self, xs: Sequence[NDArray[np.float64]]) -> float:
+        self.evaluations += 1
+        v = float(_payoff_vector(self.Qt, xs).min())
+        if v > self.best_value:
+            self.best_value = v
+            self.best = [np.array(x) for x in xs]
+        return v
+
+    def reduced(self, xs: Sequence[NDArray[np.float64]], i: int) -> NDArray[np.float64]:
+        """``R_i(a_i, b) = sum_{a_{-i}} prod_{k != i} x_k(a_k) Q(a, b)``, shape ``(m_i, B)``."""
+        out = self.Qt
+        for k in reversed(range(self.T)):
+            if k != i:  # members above k are gone, so member k's axis is still axis k
+                out = np.tensordot(out, xs[k], axes=([k], [0]))
+        return out
+
+    def best_response(self, xs: Sequence[NDArray[np.float64]], i: int) -> NDArray[np.float64]:
+        """Member ``i``'s exact best response: the matrix game ``max_x min_b x^T R_i`` (an LP)."""
+        R = self.reduced(xs, i)
+        m, B = R.shape
+        # a dominant pure action solves it without an LP
+        cols = R.min(axis=1)
+        k = int(np.argmax(cols))
+        if m == 1:
+            return np.ones(1)
+        A = sp.csr_array(np.vstack([np.concatenate([-R[:, b], [1.0]]) for b in range(B)]
+                                   + [np.concatenate([np.ones(m), [0.0]])]))
+        row_lo = np.concatenate([np.full(B, -_INF), [1.0]])
+        row_hi = np.concatenate([np.zeros(B), [1.0]])
+        c = np.zeros(m + 1)
+        c[m] = 1.0
+        col_lo = np.concatenate([np.zeros(m), [float(R.min()) - 1.0]])
+        col_hi = np.concatenate([np.ones(m), [float(R.max()) + 1.0]])
+        res = self.lp.solve(c=c, A=A, row_lo=row_lo, row_hi=row_hi, col_lo=col_lo, col_hi=col_hi,
+                            safe=False)
+        pure = np.zeros(m)
+        pure[k] = 1.0
+        if res is None:
+            return pure
+        x = np.clip(res[0][:m], 0.0, None)
+        s = x.sum()
+        if s <= 0:
+            return pure
+        x = x / s
+        # keep the pure action if the LP's rounding made the mixed one worse
+        return x if float((x @ R).min()) >= float(cols[k]) else pure
+
+    def local_search(self, xs: Sequence[NDArray[np.float64]], *, rounds: int = 30,
+                     members: Sequence[int] | None = None) -> float:
+        cur = [np.array(x, dtype=np.float64) for x in xs]
+        val = self.value(cur)
+        order = list(range(self.T)) if members is None else list(members)
+        for _ in range(rounds):
+            old = val
+            for i in order:
+                cur[i] = self.best_response(cur, i)
+            val = self.value(cur)
+            if val <= old + 1e-13 * max(1.0, abs(old)):
+                break
+        return val
+
+
+# ============================================================================ the stage solver
+def solve_stage_decentralized(
+    Q: Any,
+    team_actions: Sequence[int] | None = None,
+    *,
+    tol: float = 1e-7,
+    abs_tol: float | None = None,
+    time_limit: float | None = None,
+    max_nodes: int | None = None,
+    incumbent: Sequence[Any] | None = None,
+    starts: int = 6,
+    rng: RngLike = 0,
+    max_denominator: int = 10**6,
+) -> StageSolution:
+    """The decentralized team's stage value, globally, with a certificate.
+
+    Solves
+
+    .. math::
+
+        \\max_{x_1 \\in \\Delta(m_1), \\dots, x_T \\in \\Delta(m_T)} \\min_b
+        \\sum_a \\prod_i x_i(a_i)\\, Q(a, b)
+
+    by spatial branch and bound with McCormick/RLT linear relaxations (see the module docstring):
+    von Stengel & Koller (1997) team-maxmin; NP-hard in general (Hansen et al. 2008, Basilico et al.
+    2017).  With one member the root relaxation is the problem itself (an LP).
+
+    Parameters
+    ----------
+    Q
+        Stage payoffs of the team, shape ``(J, B)`` over flat joint team actions (C order over the
+        members) or ``(m_1, .., m_T, B)``.
+    team_actions
+        The members' action counts ``(m_1, .., m_T)``; required for a flat ``Q``.
+    tol
+        Relative tolerance: the solve stops when ``upper - lower <= tol * max(1, max Q - min Q)``.
+    abs_tol
+        If given, the absolute tolerance instead.
+    time_limit
+        Seconds; at the limit the best certified interval is returned with status ``"time_limit"``.
+    max_nodes
+        Node limit (status ``"iteration_limit"`` when reached).
+    incumbent
+        Optional starting strategies (one per member), e.g. the previous solution.
+    starts
+        Random starts of the local search (besides uniform and pure profiles).
+    rng
+        Seed or Generator for the random starts.
+    max_denominator
+        Denominator bound when the returned strategies are rounded to rationals.
+
+    Returns
+    -------
+    StageSolution
+        ``lower`` is the exactly evaluated value of ``strategies``; ``upper`` is sound.
+
+    Raises
+    ------
+    GameValidationError
+        If ``Q`` or ``team_actions`` are malformed, or a tolerance is not positive.
+    SolverError
+        If the root relaxation cannot be solved.
+
+    Examples
+    --------
+    Agreement of two members with two actions: ``Q(a, b) = 1`` iff both play ``b``; uniform play is
+    optimal with value 1/4 while the correlated value is 1/2.
+
+    >>> Q = [[[1, 0], [0, 0]], [[0, 0], [0, 1]]]
+    >>> sol = solve_stage_decentralized(Q)
+    >>> sol.status, round(sol.lower, 6), sol.upper - sol.lower <= 1e-7
+    ('optimal', 0.25, True)
+    """
+    t0 = time.perf_counter()
+    Qt = _as_stage_tensor(Q, team_actions)
+    if not (tol > 0) or (abs_tol is not None and not abs_tol > 0):
+        raise GameValidationError("tol: the tolerance must be positive")
+    if time_limit is not None and not time_limit > 0:
+        raise GameValidationError(f"time_limit: {time_limit!r} must be positive")
+    dims = Qt.shape[:-1]
+    T = len(dims)
+    qrange = float(Qt.max() - Qt.min())
+    eps_abs = float(abs_tol) if abs_tol is not None else float(tol) * max(1.0, qrange)
+    deadline = _INF if time_limit is None else t0 + float(time_limit)
+    gen = as_generator(rng)
+
+    lp = _LP()
+    orders = _symmetry_orders(Qt)
+    relax = _Relaxation(Qt, orders)
+    primal = _Primal(Qt, lp)
+
+    # ---- primal starts
+    uniform = [np.full(m, 1.0 / m) for m in dims]
+    if incumbent is not None:
+        inc = [np.asarray(x, dtype=np.float64).reshape(-1) for x in incumbent]
+        if len(inc) != T or any(x.shape != (m,) for x, m in zip(inc, dims, strict=True)):
+            raise GameValidationError("incumbent: expected one strategy of length m_i per member")
+        primal.local_search(inc)
+    primal.local_search(uniform)
+
+    # ---- root
+    lows = [np.zeros(m) for m in dims]
+    ups = [np.ones(m) for m in dims]
+    _propagate(lows, ups, orders)
+    root = lp.solve(**relax.build(lows, ups), safe=True)
+    if root is None:
+        raise SolverError("decentralized stage: the root relaxation LP was not solved to optimality")
+    z, root_bound = root
+    root_bound = min(root_bound, relax.qmax + 4 * _EPS * max(1.0, abs(relax.qmax)))
+    _, margs = relax.split(z)
+    primal.local_search(margs)
+
+    if primal.best_value < root_bound - eps_abs and T > 1:
+        # more starts: pure profiles of the first T-1 members (capped) and random ones
+        heads = list(itertools.product(*[range(m) for m in dims[:-1]]))
+        if len(heads) > 32:
+            heads = [heads[int(k)] for k in gen.choice(len(heads), 32, replace=False)]
+        for head in heads:
+            if time.perf_counter() > deadline or primal.best_value >= root_bound - eps_abs:
+                break
+            xs = [np.eye(m)[a] for m, a in zip(dims[:-1], head, strict=True)] + [uniform[-1]]
+            xs[-1] = primal.best_response(xs, T - 1)
+            primal.local_search(xs)
+        for _ in range(starts):
+            if time.perf_counter() > deadline or primal.best_value >= root_bound - eps_abs:
+                break
+            primal.local_search([gen.dirichlet(np.ones(m)) for m in dims])
+
+    # ---- branch and bound (max-heap on the bound)
+    counter = itertools.count()
+    heap: list[tuple[Any, ...]] = []
+    state = {"pruned_max": -_INF, "nodes": 1}
+    target = eps_abs
+
+    def prune_level() -> float:
+        return primal.best_value - 1e-12 * max(1.0, abs(primal.best_value)) + 0.5 * target
+
+    def push(bound: float, lo: list[NDArray[np.float64]], up: list[NDArray[np.float64]],
+             zz: NDArray[np.float64], basis: Any = None) -> None:
+        if bound <= prune_level():
+            state["pruned_max"] = max(state["pruned_max"], bound)
+        else:
+            heapq.heappush(heap, (-bound, next(counter), bound, lo, up, zz, basis))
+
+    if T > 1:
+        push(root_bound, lows, ups, z, lp.last_basis)
+    else:
+        state["pruned_max"] = root_bound
+
+    while True:
+        status = _branch_and_bound(heap, state, relax, lp, primal, push, prune_level,
+                                   target=target, deadline=deadline, max_nodes=max_nodes)
+        # ---- certificate: round the best strategies to exact ones and evaluate them exactly
+        exact_x, exact_lower = _exact_strategies(Qt, primal.best if primal.best is not None
+                                                 else uniform, max_denominator, eps_abs)
+        lower = _float_below(exact_lower)
+        open_max = max((h[2] for h in heap), default=-_INF)
+        upper = max(open_max, state["pruned_max"], lower)
+        if upper - lower <= eps_abs or status != "optimal" or not heap:
+            break
+        target *= 0.25  # the rounding ate the slack: close the remaining nodes a little further
+    if status == "optimal" and upper - lower > eps_abs:
+        status = "iteration_limit"
+    return StageSolution(
+        value=lower,
+        lower=lower,
+        upper=float(upper),
+        strategies=tuple(np.array([float(p) for p in x]) for x in exact_x),
+        exact_strategies=exact_x,
+        exact_lower=exact_lower,
+        status=status,
+        nodes=int(state["nodes"]),
+        seconds=time.perf_counter() - t0,
+        info={"root_bound": float(root_bound), "abs_tol": eps_abs, "lp_failures": lp.failures,
+              "evaluations": primal.evaluations},
+    )
+
+
+def _branch_and_bound(heap: list[Any], state: dict[str, Any], relax: "_Relaxation", lp: "_LP",
+                      primal: "_Primal", push: Any, prune_level: Any, *, target: float,
+                      deadline: float, max_nodes: int | None) -> str:
+    """Process nodes best-bound first until the gap is below ``target`` or a limit is hit."""
+    T = relax.T
+    while heap:
+        best_open = max(heap[0][2], state["pruned_max"])
+        if best_open - primal.best_value <= target:
+            return "optimal"
+        if time.perf_counter() > deadline:
+            return "time_limit"
+        if max_nodes is not None and state["nodes"] >= max_nodes:
+            return "iteration_limit"
+        _, _, bound, lo, up, zz, basis = heapq.heappop(heap)
+        if bound <= prune_level():
+            state["pruned_max"] = max(state["pruned_max"], bound)
+            continue
+        i, a, cut = _branching_choice(relax, zz, lo, up, primal.best)
+        for side in (0, 1):
+            clo = [x.copy() for x in lo]
+            cup = [x.copy() for x in up]
+            if side == 0:
+                cup[i][a] = cut
+            else:
+                clo[i][a] = cut
+            if not _propagate(clo, cup, relax.orders):
+                continue  # the box misses the (restricted) simplex: no strategy lies there
+            res = lp.solve(**relax.build(clo, cup), safe=True, basis=basis)
+            state["nodes"] += 1
+            if res is None:
+                # keep the parent's (valid) bound; the child is split again later
+                push(bound, clo, cup, zz, basis)
+                continue
+            cz, cb = res
+            cb = min(cb, bound)
+            cbasis = lp.last_basis
+            _, cm = relax.split(cz)
+            # primal: the relaxation's marginals with the last member's exact best response
+            cand = [np.clip(x, l_, u_) for x, l_, u_ in zip(cm, clo, cup, strict=True)]
+            cand = [x / x.sum() if x.sum() > 0 else np.full(x.size, 1.0 / x.size) for x in cand]
+            cand[-1] = primal.best_response(cand, T - 1)
+            v0 = primal.value(cand)
+            if cb - v0 <= 4 * target or state["nodes"] % 16 == 0:
+                primal.local_search(cand, rounds=10)
+            push(cb, clo, cup, cz, cbasis)
+    return "optimal"
+
+
+def _exact_strategies(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]],
+                      max_denominator: int, eps_abs: float
+                      ) -> tuple[tuple[tuple[Fraction, ...], ...], Fraction]:
+    """Exact strategies near ``xs`` and their exact value.
+
+    Two roundings are evaluated: to small denominators (``max_denominator``; recovers e.g. ``1/3``
+    exactly) and to the floats' own binary values (with the sum fixed to one).  The first is kept
+    unless the second is better by more than a hundredth of the tolerance.
+    """
+    small = tuple(tuple(rationalize_distribution(x, max_denominator=max_denominator)) for x in xs)
+    v_small = _exact_value(Qt, small)
+    fine = []
+    for x in xs:
+        q = [Fraction(float(v)) if v > 0 else Fraction(0) for v in np.asarray(x, dtype=np.float64)]
+        total = sum(q, Fraction(0))
+        k = max(range(len(q)), key=lambda t: q[t])
+        q[k] += 1 - total
+        if q[k] < 0:
+            q = [v / total for v in q]
+        fine.append(tuple(q))
+    fine_t = tuple(fine)
+    v_fine = _exact_value(Qt, fine_t)
+    if v_fine - v_small > Fraction(0.01 * eps_abs):
+        return fine_t, v_fine
+    return small, v_small
+
+
+def _tighten(lo: NDArray[np.float64], up: NDArray[np.float64]) -> bool:
+    """Tighten a box against the simplex ``sum x = 1, x >= 0`` in place; False if they miss."""
+    slo, sup = float(lo.sum()), float(up.sum())
+    if slo > 1.0 + 1e-12 or sup < 1.0 - 1e-12:
+        return False
+    np.minimum(up, 1.0 - (slo - lo), out=up)
+    np.maximum(lo, 1.0 - (sup - up), out=lo)
+    np.maximum(lo, 0.0, out=lo)
+    np.minimum(up, 1.0, out=up)
+    return bool((lo <= up + 1e-15).all())
+
+
+def _propagate(lows: list[NDArray[np.float64]], ups: list[NDArray[np.float64]],
+               orders: Sequence[tuple[tuple[int, int], tuple[int, int]]]) -> bool:
+    """Tighten boxes in place against the simplices and the orders ``x_i(a) >= x_k(c)``.
+
+    Returns False when the box provably contains no feasible profile (a bound crossed).
+    """
+    for _ in range(4 if orders else 1):
+        for lo, up in zip(lows, ups, strict=True):
+            if not _tighten(lo, up):
+                return False
+        changed = False
+        for (i, a), (k, c) in orders:
+            if lows[k][c] > lows[i][a]:
+                lows[i][a] = lows[k][c]
+                changed = True
+            if ups[i][a] < ups[k][c]:
+                ups[k][c] = ups[i][a]
+                changed = True
+            if lows[i][a] > ups[i][a] + 1e-15 or lows[k][c] > ups[k][c] + 1e-15:
+                return False
+        if not changed:
+            break
+    return all(_tighten(lo, up) for lo, up in zip(lows, ups, strict=True))
+
+
+def _columns_match(Qt: NDArray[np.float64], Qp: NDArray[np.float64]) -> bool:
+    """Whether ``Qp`` has the same adversary columns as ``Qt`` up to their order."""
+    B = Qt.shape[-1]
+    a = Qt.reshape(-1, B).T
+    b = Qp.reshape(-1, B).T
+    ka = a[np.lexsort(a.T[::-1])]
+    kb = b[np.lexsort(b.T[::-1])]
+    return bool(np.array_equal(ka, kb))
+
+
+def _symmetry_orders(Qt: NDArray[np.float64]) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """Symmetry-breaking orders valid for the payoff's detected symmetries.
+
+    Two symmetry groups are tested through their generators (a transposition and a cycle generate
+    the symmetric group): relabelling every member's actions by one common permutation, and
+    permuting the members (equal action counts), each up to a relabelling of the adversary's
+    actions (its columns).  The value ``min_b`` is invariant under both, so the search may be
+    restricted to one point of every orbit:
+
+    * common relabellings: member 1 plays its actions in decreasing order of probability;
+    * member permutations: ``x_2(0) >= .. >= x_T(0)``, and with both groups member 1 holds the
+      largest probability of all (move the member with the largest entry first, relabel its
+      actions decreasingly, then sort the others by their first action).
+    """
+    dims = Qt.shape[:-1]
+    T = len(dims)
+    out: list[tuple[tuple[int, int], tuple[int, int]]] = []
+    if len(set(dims)) != 1:
+        return out
+    m = dims[0]
+
+    def relabel(perm: list[int]) -> NDArray[np.float64]:
+        q = Qt
+        for i in range(T):
+            q = np.take(q, perm, axis=i)
+        return q
+
+    actions = m > 1 and all(_columns_match(Qt, relabel(p)) for p in (
+        [1, 0, *range(2, m)], [*range(1, m), 0]))
+
+    def permute(order: list[int]) -> NDArray[np.float64]:
+        return np.transpose(Qt, [*order, T])
+
+    members = T > 1 and all(_columns_match(Qt, permute(p)) for p in (
+        [1, 0, *range(2, T)], [*range(1, T), 0]))
+    if actions:
+        out += [((0, a), (0, a + 1)) for a in range(m - 1)]
+    if members:
+        out += [((k, 0), (k + 1, 0)) for k in range(1, T - 1)]
+        if actions:
+            out += [((0, 0), (k, a)) for k in range(1, T) for a in range(m)]
+        else:
+            out += [((0, 0), (1, 0))]
+    return out
+
+
+def _branching_choice(relax: _Relaxation, z: NDArray[np.float64], lo: Sequence[NDArray[np.float64]],
+                      up: Sequence[NDArray[np.float64]],
+                      incumbent: Sequence[NDArray[np.float64]] | None) -> tuple[int, int, float]:
+    """The member-action whose product constraint is most violated, and where to cut its edge.
+
+    The cut is at the incumbent's coordinate when it lies inside the edge: the incumbent then
+    becomes a vertex of the child boxes, where the McCormick envelopes are exact, so boxes around a
+    sharp optimum are closed without shrinking them to the tolerance.  Otherwise the cut is at the
+    relaxation's value, kept in the middle half of the edge.
+    """
+    w, margs = relax.split(z)
+    wt = w.reshape(relax.dims)
+    best = (-1.0, 0, 0, 0.5)
+    for i in range(relax.T):
+        shape = [1] * relax.T
+        shape[i] = relax.dims[i]
+        prod = margs[i].reshape(shape) * (np.expand_dims(wt.sum(axis=i), i) if relax.T > 1 else 1.0)
+        axes = tuple(k for k in range(relax.T) if k != i)
+        viol = np.abs(wt - prod).sum(axis=axes) if axes else np.zeros(relax.dims[i])
+        width = up[i] - lo[i]
+        score = viol * (0.1 + width)
+        score[width <= 1e-9] = -1.0
+        a = int(np.argmax(score))
+        if score[a] > best[0]:
+            best = (float(score[a]), i, a, float(margs[i][a]))
+    _, i, a, xv = best
+    if best[0] < 0:  # every edge is tiny: split the widest one
+        widths = [(float(up[k].max() - lo[k].min()), k) for k in range(relax.T)]
+        _, i = max((float((up[k] - lo[k]).max()), k) for k in range(relax.T))
+        a = int(np.argmax(up[i] - lo[i]))
+        xv = 0.5 * (lo[i][a] + up[i][a])
+        del widths
+    l_, u_ = float(lo[i][a]), float(up[i][a])
+    if incumbent is not None:
+        xi = float(incumbent[i][a])
+        if l_ + 0.02 * (u_ - l_) < xi < u_ - 0.02 * (u_ - l_):
+            return i, a, xi
+    cut = min(max(xv, l_ + 0.25 * (u_ - l_)), u_ - 0.25 * (u_ - l_))
+    return i, a, cut
+
+
+# ============================================================================ the stochastic solver
+class _StageCache:
+    """Stage solves up to an affine change of payoffs: ``val(alpha Q + beta) = alpha val(Q) + beta``.
+
+    A stage ``Q`` is normalized to ``Qn = round((Q - min Q) / (max Q - min Q), 10)``; the normalized
+    problem is solved (or its earlier solve reused when it was solved tightly enough) and mapped
+    back.  The upper bound adds ``max |Q - (alpha Qn + beta)|`` (computed, plus a rounding margin),
+    since ``val`` is 1-Lipschitz in the sup norm; the lower bound is always the exact value of the
+    strategies on ``Q`` itself.
+    """
+
+    def __init__(self, dims: tuple[int, ...], rng: np.random.Generator) -> None:
+        self.dims = dims
+        self.rng = rng
+        self.store: dict[bytes, tuple[float, float, tuple[tuple[Fraction, ...], ...], str]] = {}
+        self.hits = 0
+        self.solves = 0
+        self.nodes = 0
+
+    def solve(self, Q: NDArray[np.float64], *, abs_tol: float, incumbent: Sequence[NDArray[np.float64]],
+              deadline: float) -> tuple[float, float, tuple[tuple[Fraction, ...], ...], Fraction, str]:
+        """``(lower, upper, exact strategies, exact lower, status)`` of the stage ``Q`` (shape (J, B))."""
+        Qt = Q.reshape(*self.dims, Q.shape[-1])
+        beta = float(Q.min())
+        alpha = float(Q.max()) - beta
+        scale = float(np.abs(Q).max()) + 1e-300
+        if alpha <= 1e-14 * max(1.0, scale):
+            xs = tuple(tuple([Fraction(1, m)] * m) for m in self.dims)
+            ex = _exact_value(Qt, xs)
+            up = float(Q.max())
+            return _float_below(ex), up, xs, ex, "optimal"
+        Qn = np.round((Q - beta) / alpha, 10)
+        err = float(np.abs(Q - (alpha * Qn + beta)).max()) + 8 * _EPS * (scale + alpha)
+        key = Qn.tobytes()
+        need = max(abs_tol / alpha, 1e-11)
+        hit = self.store.get(key)
+        if hit is not None and (hit[1] <= need or hit[3] != "optimal"):
+            self.hits += 1
+            upper_n, _, xs, status = hit
+        else:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                raise _OutOfTime
+            sol = solve_stage_decentralized(Qn, self.dims, abs_tol=need,
+                                            time_limit=None if math.isinf(deadline) else remaining,
+                                            incumbent=incumbent, rng=self.rng)
+            self.solves += 1
+            self.nodes += sol.nodes
+            upper_n, xs, status = sol.upper, sol.exact_strategies, sol.status
+            if hit is None or sol.upper - sol.lower <= hit[1] or status == "optimal":
+                self.store[key] = (upper_n, max(sol.upper - sol.lower, 0.0), xs, status)
+        ex = _exact_value(Qt, xs)
+        upper = alpha * upper_n + beta + err
+        upper += 4 * _EPS * (abs(alpha * upper_n) + abs(beta) + abs(upper))
+        return _float_below(ex), upper, xs, ex, status
+
+
+class _OutOfTime(Exception):
+    """Raised inside the outer loop when the time limit is reached before a stage solve."""
+
+
+def _q_rounding_error(game: TeamGame, V: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per state, a bound on the rounding error of ``game.q_values(V)`` (float sums of products)."""
+    P = game.transition_matrix
+    nnz = int(np.diff(P.indptr).max()) if P.nnz else 0
+    mag = np.abs(game.reward_matrix) + game.discount * (abs(P) @ np.abs(V)).reshape(
+        game.n_states, game.n_joint, game.adversary_actions)
+    return 4.0 * (nnz + 4) * _EPS * mag.reshape(game.n_states, -1).max(axis=1)
+
+
+def _policy_lower(game: TeamGame, policy: ProductPolicy, use_exact: bool
+                  ) -> tuple[NDArray[np.float64], tuple[Fraction, ...] | None, Fraction | None]:
+    """Certified per-state lower bounds: the policy's worst-case value (exact when possible)."""
+    from .evaluate import worst_case_value
+
+    wc = worst_case_value(game, policy, exact=use_exact)
+    if use_exact and wc.exact_values is not None:
+        return (np.array([_float_below(v) for v in wc.exact_values]), tuple(wc.exact_values),
+                wc.exact)
+    scale = float(np.abs(wc.values).max()) if wc.values.size else 0.0
+    margin = wc.error_bound + 64 * _EPS * max(1.0, scale) * game.n_states
+    return wc.values - margin, None, None
+
+
+def solve_decentralized(
+    game: TeamGame,
+    *,
+    tol: float = 1e-7,
+    time_limit: float | None = None,
+    max_iter: int = 100,
+    exact: bool | None = None,
+    rng: RngLike = 0,
+) -> SolveResult:
+    """The decentralized value ``E_dec`` of a team game and an optimal stationary product policy.
+
+    Policy iteration for the team over stationary product policies (Hoffman & Karp 1966), each
+    greedy step a certified global stage solve (:func:`solve_stage_decentralized`):
+
+    1. ``pi_0`` = uniform play; ``V_k`` = the certified worst-case value of ``pi_k``
+       (:func:`teamgames.evaluate.worst_case_value`; exact rationals for exact games).
+    2. In every state solve ``max_x min_b sum_a prod_i x_i(a_i) Q_{V_k}(s, a, b)`` globally, warm
+       started at ``pi_k(s)``; the strategies form ``pi_{k+1}``, the stage upper bounds ``U_k(s)``.
+    3. Certified bounds: ``V_{pi_best} <= E_dec(s) <= U_k(s) + gamma delta_k / (1 - gamma)`` with
+       ``delta_k = max_s (U_k(s) - V_k(s))^+`` (derivation in the module docstring), the upper bound
+       being the running minimum over sweeps.
+    4. Stop when every state's gap is at most ``tol * max(1, reward range)``.
+
+    ``E_dec`` here is the value over stationary Markov product policies, which equals the fixed
+    point of the decentralized Bellman operator and is attained (module docstring, with the precise
+    statement of when history dependence cannot help).
+
+    Parameters
+    ----------
+    game
+        The game.
+    tol
+        Relative tolerance on every state's certified gap (relative to ``max(1, reward range)``).
+    time_limit
+        Seconds for the whole solve; at the limit the certified interval reached is returned with
+        status ``"time_limit"``.
+    max_iter
+        Policy-iteration sweeps (status ``"iteration_limit"`` when exhausted).
+    exact
+        Evaluate the policy in exact rational arithmetic (default: when the game is exact).
+    rng
+        Seed for the stage solver's random starts.
+
+    Returns
+    -------
+    SolveResult
+        ``equilibrium="decentralized"``; ``team_policy`` a :class:`~teamgames.policy.ProductPolicy`
+        whose worst-case value is ``lower``; ``adversary_policy`` None (the upper bound comes from
+        the stage relaxations, not from one adversary policy).
+
+    Raises
+    ------
+    GameValidationError
+        On a non-positive tolerance or time limit, or ``exact=True`` for a float game.
+    SolverError
+        If a stage relaxation fails at the root.
+
+    Examples
+    --------
+    The two-state game of Proposition 1 with two actions and a team of two, ``gamma = 1/2``: per
+    stage the agreement probability under uniform play is ``1/4``.
+
+    >>> import teamgames as tg
+    >>> res = solve_decentralized(tg.prop1(2, 3, "1/2"))    # gamma q^2 / (1 - (1 - q) gamma)^2
+    >>> res.status, res.exact, res.upper - res.lower <= 1e-7
+    ('optimal', Fraction(2, 25), True)
+    """
+    t0 = time.perf_counter()
+    if not tol > 0:
+        raise GameValidationError(f"tol: {tol!r} must be positive")
+    if time_limit is not None and not time_limit > 0:
+        raise GameValidationError(f"time_limit: {time_limit!r} must be positive")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+        raise GameValidationError(f"max_iter: {max_iter!r} must be a positive integer")
+    use_exact = game.is_exact if exact is None else bool(exact)
+    if use_exact and not game.is_exact:
+        raise GameValidationError("exact: the game has no exact rational data")
+    deadline = _INF if time_limit is None else t0 + float(time_limit)
+    gamma = game.discount
+    S = game.n_states
+    dims = game.team_actions
+    eps_abs = float(tol) * max(1.0, game.reward_range)
+    stage_target = 0.5 * eps_abs * (1.0 - gamma)
+    cache = _StageCache(dims, as_generator(rng))
+
+    policy = uniform_product_policy(game)
+    lower, ex_vals, ex_val = _policy_lower(game, policy, use_exact)
+    best = (policy, lower, ex_vals, ex_val)
+    V = lower.copy()
+    values_upper = np.full(S, _INF)
+    status = "iteration_limit"
+    iterations = 0
+    stage_tol = max(stage_target, 1e-3 * max(1.0, game.reward_range))
+    stage_status: dict[str, int] = {}
+    while iterations < max_iter:
+        if time.perf_counter() > deadline:
+            status = "time_limit"
+            break
+        iterations += 1
+        Q = game.q_values(V)
+        qerr = _q_rounding_error(game, V)
+        margs = [np.array(m, dtype=np.float64) for m in policy.marginals]
+        U = np.empty(S)
+        new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in dims]
+        try:
+            for s in range(S):
+                _, up, xs, _, st = cache.solve(Q[s], abs_tol=stage_tol,
+                                               incumbent=[m[s] for m in margs], deadline=deadline)
+                stage_status[st] = stage_status.get(st, 0) + 1
+                U[s] = up + qerr[s]
+                for i, x in enumerate(xs):
+                    new_x[i].append(x)
+        except _OutOfTime:
+            status = "time_limit"
+            break
+        delta = max(0.0, float(np.max(U - V)))
+        bound = U + gamma * delta / (1.0 - gamma)
+        bound += 4 * _EPS * (np.abs(U) + gamma * delta / (1.0 - gamma))
+        values_upper = np.minimum(values_upper, bound)
+        policy = ProductPolicy.from_arrays([np.array(x, dtype=object) for x in new_x])
+        lower, ex_vals, ex_val = _policy_lower(game, policy, use_exact)
+        if float(game.initial @ lower) >= float(game.initial @ best[1]):
+            best = (policy, lower, ex_vals, ex_val)
+        V = lower.copy()
+        gap = float(np.max(values_upper - best[1]))
+        if gap <= eps_abs:
+            status = "optimal"
+            break
+        if time.perf_counter() > deadline:
+            status = "time_limit"
+            break
+        stage_tol = max(stage_target, min(stage_tol, 0.05 * gap * (1.0 - gamma)))
+    policy, lower, ex_vals, ex_val = best
+    values_upper = np.maximum(values_upper, lower)
+    lo = float(game.initial @ lower)
+    lo = lo - 4 * _EPS * max(1.0, abs(lo)) * S if ex_val is None else _float_below(ex_val)
+    up = float(game.initial @ values_upper)
+    up = up + 4 * _EPS * max(1.0, abs(up)) * S
+    return SolveResult(
+        equilibrium="decentralized",
+        value=lo,
+        lower=lo,
+        upper=max(up, lo),
+        values=lower,
+        values_lower=lower,
+        values_upper=values_upper,
+        team_policy=policy,
+        adversary_policy=None,
+        status=status,
+        iterations=iterations,
+        seconds=time.perf_counter() - t0,
+        method="policy-iteration/branch-and-bound",
+        backend="highs",
+        exact=ex_val,
+        exact_values=ex_vals,
+        info={"stage_solves": cache.solves, "stage_cache_hits": cache.hits, "nodes": cache.nodes,
+              "stage_status": stage_status, "tol_abs": eps_abs},
+    )
+
