@@ -1,0 +1,35 @@
+"""Tabular team learners with and without a shared signal ``z``, measured exactly.
+
+See :mod:`teamgames.learning.qlearning` (independent Q-learning on ``Q_i(s, z, a_i)`` with the
+paper's mutual-information term), :mod:`teamgames.learning.policy_gradient` (independent policy
+gradient against a best-responding adversary, reaching the decentralized value without a signal),
+:mod:`teamgames.learning.adversaries` (adversary and mistake models) and
+:mod:`teamgames.learning.experiment` (the paper's NP / VA / GV / GM experiment).
+"""
+
+from __future__ import annotations
+
+from .adversaries import (
+    ADVERSARIES,
+    BestResponseAdversary,
+    LearningAdversary,
+    MistakeModel,
+    UniformAdversary,
+    make_adversary,
+)
+from .qlearning import greedy_signal_policy, train_q
+from .result import LearningResult
+from .signal import SharedSignal
+
+__all__ = [
+    "ADVERSARIES",
+    "BestResponseAdversary",
+    "LearningAdversary",
+    "LearningResult",
+    "MistakeModel",
+    "SharedSignal",
+    "UniformAdversary",
+    "greedy_signal_policy",
+    "make_adversary",
+    "train_q",
+]

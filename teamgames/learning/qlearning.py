@@ -1,0 +1,318 @@
+"""Independent epsilon-greedy Q-learning of the team members, with the shared signal and the MI term.
+
+Every member ``i`` learns its own table ``Q_i(s, z, a_i)`` -- the paper's Section 4.2 change of
+``Q_i(s, a_i)`` into ``Q_i(s, z, a_i)`` -- from the transitions of many parallel episodes.  The update
+is independent Q-learning (Watkins & Dayan 1992; Tan 1993) with the next signal averaged out, since
+the team knows ``p(z)`` and ``z'`` is drawn independently of everything:
+
+.. math::
+
+    Q_i(s, z, a_i) \\leftarrow Q_i(s, z, a_i) + \\alpha \\Big[r + \\lambda_I\\, b_i
+        + \\gamma\\, \\mathbb{1}[\\text{not ended}] \\sum_{z'} p(z') \\max_{a'} Q_i(s', z', a')
+        - Q_i(s, z, a_i)\\Big],
+
+applied as a batch-mean step: every table entry moves by ``alpha`` toward the mean target of the
+episodes that visited it in this step.
+
+The mutual-information term (Eq. 3-4, Algorithm 1) in tabular form: each member keeps a variational
+posterior ``q_i(z | s, a_i)``, the exponentially weighted frequency of the levels at which it played
+``a_i`` in ``s``, which is the maximizer of ``E[log q(z | s, a_i)]`` (minimizing the paper's
+``L_I``).  The variational lower bound of Eq. 4, ``I(z; a_i | s) >= E[log q(z | s, a_i) - log p(z)]``,
+is then maximized by the members' decision rule
+
+.. math::
+
+    \\mu_i(s, z) = \arg\\max_{a} \\Big[Q_i(s, z, a) + \\lambda_t\\, b_i(s, z, a)\\Big], \\qquad
+    b_i(s, z, a) = \\log q_i(z \\mid s, a) - \\log p(z),
+
+the per-step integrand of the bound read as a reward for the chosen action (as InfoGAN-style bounds
+are used by Barber & Agakov 2003 and Eysenbach et al.'s DIAYN, 2019).  It rewards a member for
+actions that tell which level was drawn, i.e. for using ``z``; the bound's maximum over deterministic
+members, ``log min(K, m)``, is reached when the levels are split evenly among the actions -- the
+balance the correlated equilibrium of the paper's games needs.  ``Q_i`` itself is learned on the
+game's reward and bootstraps with the value of that decision rule, so the bonus never accumulates
+into values (an accumulated bonus makes ending the game -- winning it -- look costly).
+
+The weight is normalized so that one ``lambda_I`` suits every game:
+``lambda_t = lambda_I (1 - gamma) / log K * eps_t / eps_0`` -- the bonus divided by its maximum
+``log K``, put on the scale of one step's share ``1 - gamma`` of a value, and decaying with the
+exploration rate ``eps_t``.  Without this normalization the paper's ``lambda_I = 0.1`` makes members
+lock in the first, unbalanced split of the levels they try (measured in ``docs/learning.md``).
+
+The adversary never sees ``z`` (see :mod:`teamgames.learning.adversaries`).  Against the
+best-response adversary the team's greedy policy is re-read every ``refresh`` steps.  The paper's
+mistake models (Eq. 2) perturb one member's action during training (``mistakes=``); the update uses
+the action actually played, as Algorithm 1 stores ``a_mis`` in the replay buffer.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._rng import RngLike, as_generator
+from ..errors import PolicyValidationError
+from ..evaluate import worst_case_value
+from ..game import TeamGame
+from ..policy import SignalPolicy
+from ._batch import BatchSimulator
+from .adversaries import Adversary, MistakeModel, make_adversary
+from .result import LearningResult
+from .signal import SharedSignal
+
+__all__ = ["train_q", "greedy_signal_policy", "greedy_joint", "apply_mistakes"]
+
+
+def greedy_joint(Q: list[NDArray[np.float64]], team_actions: tuple[int, ...]) -> NDArray[np.float64]:
+    """``(S, J)``: the joint distribution of the greedy members when ``z`` is uniform on ``K`` levels."""
+    S, K = Q[0].shape[:2]
+    acts = [np.argmax(q, axis=2) for q in Q]  # (S, K) each
+    flat = np.ravel_multi_index(tuple(acts), team_actions)
+    out = np.zeros((S, math.prod(team_actions)))
+    np.add.at(out, (np.repeat(np.arange(S), K), flat.reshape(-1)), 1.0 / K)
+    return out
+
+
+def greedy_signal_policy(Q: list[NDArray[np.float64]], team_actions: tuple[int, ...]) -> SignalPolicy:
+    """The members' greedy policies ``mu_i(s, z) = argmax_a Q_i(s, z, a)`` as a SignalPolicy.
+
+    Level probabilities are ``1 / K`` each.
+    """
+    K = Q[0].shape[1]
+    acts = np.stack([np.argmax(q, axis=2) for q in Q], axis=2)
+    return SignalPolicy.from_arrays(np.full(K, 1.0 / K), acts, team_actions)
+
+
+def apply_mistakes(actions: NDArray[np.int64], worst: NDArray[np.int64], mistakes: MistakeModel,
+                   team_actions: tuple[int, ...], rng: np.random.Generator) -> NDArray[np.int64]:
+    """Apply a mistake model to a batch of team actions ``(E, T)`` (a modified copy).
+
+    ``worst[e, i]`` is member ``i``'s argmin-Q action in episode ``e`` (used by ``kind="worst"``).
+    """
+    E, T = actions.shape
+    who = (np.full(E, int(mistakes.member)) if mistakes.member is not None
+           else rng.integers(0, T, size=E))
+    err = rng.random(E) < mistakes.rate
+    out = actions.copy()
+    rows = np.flatnonzero(err)
+    if rows.size:
+        if mistakes.kind == "worst":
+            out[rows, who[rows]] = worst[rows, who[rows]]
+        else:
+            m = np.asarray(team_actions)[who[rows]]
+            out[rows, who[rows]] = np.floor(rng.random(rows.size) * m).astype(np.int64)
+    return out
+
+
+def _bonus_table(post: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(S, K, m)``: ``log q(z | s, a) - log p(z)`` from the posterior table ``(S, m, K)``."""
+    K = post.shape[2]
+    return np.log(np.transpose(post, (0, 2, 1))) + math.log(K)
+
+
+def _bonus(post: NDArray[np.float64], s: NDArray[np.int64], z: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``(E, m)``: the MI reward of every action at the episodes' ``(s, z)``."""
+    K = post.shape[2]
+    return np.log(post[s, :, z]) + math.log(K)
+
+
+def _schedule(start: float, end: float, frac: float, decay: float) -> float:
+    if decay <= 0 or frac >= decay:
+        return end
+    return start + (end - start) * frac / decay
+
+
+def train_q(
+    game: TeamGame,
+    *,
+    signal: int = 1,
+    mi: float = 0.0,
+    adversary: str | Adversary = "best-response",
+    mistakes: MistakeModel | None = None,
+    steps: int = 200_000,
+    n_envs: int = 256,
+    alpha: float = 0.1,
+    epsilon: tuple[float, float] = (0.3, 0.02),
+    decay: float = 0.8,
+    mi_rate: float = 0.05,
+    refresh: int = 1,
+    adversary_alpha: float = 0.1,
+    adversary_epsilon: float = 0.1,
+    eval_points: int = 40,
+    rng: RngLike = None,
+    seed: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> LearningResult:
+    """Train independent Q-learners ``Q_i(s, z, a_i)`` (with the MI term when ``mi > 0``).
+
+    Parameters
+    ----------
+    game
+        The game.
+    signal
+        ``K``, the number of levels of the shared signal (1: no signal).
+    mi
+        ``lambda_I``, the weight of the mutual-information reward (0: plain Q-learning).
+    adversary
+        ``"best-response"``, ``"learning"``, ``"uniform"`` or an :class:`Adversary` object.
+    mistakes
+        A team member's mistakes during training (the paper's VA/GV/GM training), or None.
+    steps
+        Environment steps in total (over all parallel episodes).
+    n_envs
+        Parallel episodes stepped together.
+    alpha
+        Q-learning step size (batch-mean update).
+    epsilon
+        Exploration rate, decayed linearly from the first to the second value over the first
+        ``decay`` fraction of training.
+    decay
+        See ``epsilon``.
+    mi_rate
+        Step size of the posterior ``q_i(z | s, a_i)`` update.
+    refresh
+        Batch steps between two re-reads of the team's policy by the best-response adversary.
+    adversary_alpha, adversary_epsilon
+        Step size and exploration of the learning adversary.
+    eval_points
+        Number of points of the learning curve (each an exact worst-case value).
+    rng
+        Seed or Generator.  The team's signal, the members' exploration, the adversary and the
+        environment use independent streams spawned from it, so a seed fixes the whole run.
+    seed
+        Recorded in the result (defaults to ``rng`` when that is an int).
+    progress
+        Called as ``progress(done_steps, total_steps)``.
+
+    Returns
+    -------
+    LearningResult
+        With the greedy :class:`~teamgames.policy.SignalPolicy` and its exact worst-case value.
+
+    Examples
+    --------
+    >>> import teamgames as tg
+    >>> g = tg.prop1(2, 3, "1/2")
+    >>> a = train_q(g, signal=2, steps=2000, n_envs=32, rng=1)
+    >>> b = train_q(g, signal=2, steps=2000, n_envs=32, rng=1)
+    >>> bool((a.policy.actions == b.policy.actions).all()) and a.value == b.value
+    True
+    """
+    if isinstance(signal, bool) or int(signal) < 1:
+        raise PolicyValidationError(f"signal: expected an integer >= 1, got {signal!r}")
+    if not (math.isfinite(mi) and mi >= 0):
+        raise PolicyValidationError(f"mi: expected a number >= 0, got {mi!r}")
+    if int(steps) < 1 or int(n_envs) < 1:
+        raise PolicyValidationError("steps and n_envs must be at least 1")
+    if mistakes is not None:
+        mistakes.check_fits(game.n_members)
+    if seed is None and isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
+        seed = int(rng)
+    root = as_generator(rng)
+    g_signal, g_team, g_adv, g_env, g_init = (np.random.default_rng(s) for s in
+                                              root.bit_generator.seed_seq.spawn(5)) \
+        if hasattr(root.bit_generator, "seed_seq") and root.bit_generator.seed_seq is not None \
+        else tuple(np.random.default_rng(root.integers(2**63)) for _ in range(5))
+    K = int(signal)
+    T = game.n_members
+    t_actions = game.team_actions
+    S = game.n_states
+    sig = SharedSignal(K, rng=g_signal)
+    adv_name = adversary if isinstance(adversary, str) else type(adversary).__name__
+    adv = (make_adversary(adversary, game, alpha=adversary_alpha, rng=g_adv)
+           if isinstance(adversary, str) else adversary)
+    sim = BatchSimulator(game)
+    # small random initial values break the argmax ties differently for every member and level
+    Q = [g_init.uniform(0.0, 1e-3, size=(S, K, m)) for m in t_actions]
+    post = [np.full((S, m, K), 1.0 / K) for m in t_actions]
+    use_mi = mi > 0 and K > 1
+    # lambda_I * (1 - gamma) / log K: the bonus divided by its maximum log K, on the scale of one
+    # step's share (1 - gamma) of a value; it further decays with the exploration rate (see module doc)
+    mi_scale = mi * (1.0 - game.discount) / math.log(K) if use_mi else 0.0
+    gamma = game.discount
+    E = int(n_envs)
+    n_batches = max(1, -(-int(steps) // E))
+    eval_at = set(np.unique(np.linspace(0, n_batches, min(eval_points, n_batches + 1)).astype(int)).tolist())
+    curve_steps: list[int] = []
+    curve_values: list[float] = []
+    s = sim.initial_states(E, g_env)
+    t0 = time.perf_counter()
+
+    def record(batch: int) -> None:
+        pol = greedy_signal_policy(Q, t_actions)
+        curve_steps.append(batch * E)
+        curve_values.append(worst_case_value(game, pol).value)
+
+    for t in range(n_batches):
+        if t in eval_at:
+            record(t)
+        if t % max(1, int(refresh)) == 0:
+            adv.refresh(greedy_joint(Q, t_actions))
+        eps = _schedule(epsilon[0], epsilon[1], t / n_batches, decay)
+        lam = mi_scale * eps / epsilon[0] if epsilon[0] > 0 else mi_scale
+        z = sig.draw(E)
+        a = np.empty((E, T), dtype=np.int64)
+        worst = np.empty((E, T), dtype=np.int64)
+        explore = g_team.random((E, T)) < eps
+        for i in range(T):
+            qi = Q[i][s, z]  # (E, m_i)
+            pref = qi + lam * _bonus(post[i], s, z) if use_mi else qi
+            a[:, i] = np.where(explore[:, i], np.floor(g_team.random(E) * t_actions[i]).astype(np.int64),
+                               np.argmax(pref, axis=1))
+            worst[:, i] = np.argmin(pref, axis=1)
+        if mistakes is not None and mistakes.rate > 0:
+            a = apply_mistakes(a, worst, mistakes, t_actions, g_team)
+        b = adv.act(s, g_adv, explore=adversary_epsilon)
+        j = np.ravel_multi_index(tuple(a[:, i] for i in range(T)), t_actions)
+        r, s2, ended = sim.step(s, j, b, g_env)
+        for i in range(T):
+            m = t_actions[i]
+            target = r.copy()
+            if use_mi:
+                # the value of the members' decision rule argmax_a [Q_i + lambda_I b_i] in s'
+                pref_all = Q[i] + lam * _bonus_table(post[i])
+                nextv = np.take_along_axis(Q[i], np.argmax(pref_all, axis=2)[..., None], 2)[..., 0].mean(axis=1)
+            else:
+                nextv = Q[i].max(axis=2).mean(axis=1)  # (S,): sum_z' p(z') max_a' Q_i(s', z', a')
+            target += gamma * np.where(ended, 0.0, nextv[s2])
+            idx = (s * K + z) * m + a[:, i]
+            cnt = np.bincount(idx, minlength=S * K * m)
+            tot = np.bincount(idx, weights=target, minlength=S * K * m)
+            hit = cnt > 0
+            q = Q[i].reshape(-1)
+            q[hit] += alpha * (tot[hit] / cnt[hit] - q[hit])
+            if use_mi:
+                # q_i(z | s, a_i) <- (1 - beta) q_i + beta * (empirical level frequencies in this batch)
+                sa = s * m + a[:, i]
+                c_sa = np.bincount(sa, minlength=S * m)
+                c_saz = np.bincount(sa * K + z, minlength=S * m * K).reshape(S * m, K)
+                seen = c_sa > 0
+                p = post[i].reshape(S * m, K)
+                p[seen] += mi_rate * (c_saz[seen] / c_sa[seen, None] - p[seen])
+                np.maximum(p, 1e-6, out=p)
+                p /= p.sum(axis=1, keepdims=True)
+        adv.observe(s, b, r, s2, ended)
+        s = np.where(ended, sim.initial_states(E, g_env), s2)
+        if progress is not None:
+            progress((t + 1) * E, n_batches * E)
+    seconds = time.perf_counter() - t0
+    pol = greedy_signal_policy(Q, t_actions)
+    value = worst_case_value(game, pol).value
+    curve_steps.append(n_batches * E)
+    curve_values.append(value)
+    settings: dict[str, Any] = {
+        "signal": K, "mi": float(mi), "steps": int(steps), "n_envs": E, "alpha": float(alpha),
+        "epsilon": [float(epsilon[0]), float(epsilon[1])], "decay": float(decay),
+        "mi_rate": float(mi_rate), "refresh": int(refresh),
+        "mistakes": None if mistakes is None else {"kind": mistakes.kind, "rate": float(mistakes.rate),
+                                                   "member": mistakes.member},
+    }
+    return LearningResult(
+        learner="q-mi" if mi > 0 else "q", adversary=adv_name, game_name=game.name, policy=pol,
+        value=value, curve_steps=np.asarray(curve_steps, dtype=np.int64),
+        curve_values=np.asarray(curve_values), steps=n_batches * E, seconds=seconds, seed=seed,
+        settings=settings)
