@@ -113,6 +113,7 @@ def ratio_vs_gamma(rows: Sequence[Row], *, ax: Axes | None = None, bounds: bool 
     if not groups:
         raise ValueError("ratio_vs_gamma: no family rows with a finite ratio")
     cycle = iter(range(100))
+    drawn_nf: set[float] = set()
     floor = min(float(r["ratio"]) for rs in groups.values() for r in rs)
     for (m, n, k), rs in sorted(groups.items()):
         rs = sorted(rs, key=lambda r: r["gamma"])
@@ -131,8 +132,10 @@ def ratio_vs_gamma(rows: Sequence[Row], *, ax: Axes | None = None, bounds: bool 
             ax.plot(grid, cf, ":", color=color,
                     label=f"paper's closed form, m={m}, n={n}, k={k}")
         if bounds:
-            ax.axhline(_normal_form_bound(m, n), color=color, ls="--", lw=1,
-                       label=f"normal-form bound $m^{{n-2}}$ = {_normal_form_bound(m, n):g}")
+            nf = _normal_form_bound(m, n)
+            if nf not in drawn_nf:  # one line per distinct bound
+                drawn_nf.add(nf)
+                ax.axhline(nf, color=color, ls="--", lw=1, label=f"normal-form bound $m^{{n-2}}$ = {nf:g}")
             lb = np.array([_lower_bound(m, n, k, x) for x in grid])
             ax.plot(grid, np.where(lb > 0, lb, np.nan), "-.", color=color, lw=1,
                     label=f"paper's lower bound $m^{{k(n-2)}}(1-\\gamma)^k$, m={m}, n={n}, k={k}")
