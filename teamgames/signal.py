@@ -370,7 +370,8 @@ def pure_maxmin_value(game: TeamGame, *, exact: bool | None = None, max_iter: in
                 return PureMaxminResult(float(wc.value), np.asarray(wc.values, dtype=np.float64), wc.exact,
                                         W, pol, it)
             for s in better:
-                pol[s] = int(max(range(game.n_joint), key=lambda j, s=s: stage[s, j]))
+                row = list(stage[s])
+                pol[s] = int(max(range(game.n_joint), key=row.__getitem__))
         else:
             Qf = game.q_values(wc.values).min(axis=2)
             thresh = 1e-11 * max(1.0, float(np.abs(wc.values).max()))

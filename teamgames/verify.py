@@ -528,12 +528,13 @@ def _chain_numerics(m: int, n: int, k: int, gamma: Fraction, checks: _Checks, *,
         tol_d = 1e-7 * max(1.0, abs(float(e_dec)))
         # E_dec <= E_cor: the correlated certificate caps the decentralized upper bound (a solver
         # stopped by its time limit may not have one yet)
-        up = float(rd.upper) if math.isfinite(float(rd.upper)) else math.inf
-        up_eff = min(up, float(rc.upper))
+        dec_up = float(rd.upper) if math.isfinite(float(rd.upper)) else math.inf
+        up_eff = min(dec_up, float(rc.upper))
         checks.add(f"{tag}: decentralized solver's certified interval (capped by E_cor's) contains E_dec",
                    float(rd.lower) - tol_d <= float(e_dec) <= up_eff + tol_d,
                    f"[{float(rd.lower):.12g}, {up_eff:.12g}] ({rd.status})")
-        out["decentralized_solver"] = {"lower": float(rd.lower), "upper": up if math.isfinite(up) else None,
+        out["decentralized_solver"] = {"lower": float(rd.lower),
+                                       "upper": dec_up if math.isfinite(dec_up) else None,
                                        "upper_with_correlated_cap": up_eff, "status": rd.status,
                                        "seconds": t_dec}
     r = sym.chain_ratio(m, n, k, gamma)
@@ -661,7 +662,7 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
         checks.add(f"random game {i}: the interval signal reproduces the solver's policy exactly, with the "
                    f"same exact worst-case value, within the certified interval of E_cor",
                    eq and wv.exact == wj.exact and rc.lower - slack <= wv.value <= rc.upper + 1e-9,
-                   f"{float(wv.exact):.12g} in [{rc.lower:.12g}, {rc.upper:.12g}]")
+                   f"{wv.value:.12g} in [{rc.lower:.12g}, {rc.upper:.12g}]")
         K = 3
         rep = finite_signal_report(g, x_rat, wj.values, K, e_cor=float(wj.value))
         checks.add(f"random game {i}, K={K}: rounding loss within the certified bound", rep.bound_holds,
@@ -674,13 +675,14 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
         rand.append({"game": g.name, "e_cor": rc.value, "levels": sg.policy.n_levels,
                      "k3_value": rep.value, "k3_loss_bound": rep.loss_bound, "pure_maxmin": pmr.value,
                      "observed_signal_value": ob})
+    ratio = sym.chain_ratio(m, n, k, g0)
     return {
         "game": f"chain-m{m}-n{n}-k{k}",
         "e_cor": float(e_cor), "e_cor_exact": _fstr(e_cor),
         "e_dec": float(sym.chain_value(m, n, k, g0, equilibrium="decentralized")),
         "e_dec_exact": _fstr(sym.chain_value(m, n, k, g0, equilibrium="decentralized")),
-        "ratio": None if sym.chain_ratio(m, n, k, g0) is None else float(sym.chain_ratio(m, n, k, g0)),
-        "ratio_exact": _fstr(sym.chain_ratio(m, n, k, g0)),
+        "ratio": None if ratio is None else float(ratio),
+        "ratio_exact": _fstr(ratio),
         "signal": {"levels": sig.policy.n_levels, "breakpoints": [_fstr(b) for b in sig.breakpoints]},
         "finite_signal": finite,
         "finite_signal_bound": "TV_s <= floor(J_s/2)/K; loss <= max_s TV_s span_s(Q*) / (1-gamma) "
@@ -747,8 +749,8 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
     if m**t > 16:
         mm, tt = 2, 2
     rng = np.random.default_rng(seed)
-    worst = None
-    rows = []
+    worst: dict[str, Any] | None = None
+    rows: list[dict[str, Any]] = []
     budget = dec_time / max(1, samples)
     for i in range(samples):
         shape = (mm,) * tt + (mm,)
