@@ -51,6 +51,7 @@ __all__ = [
     "RUN_FORMAT",
     "MAX_FILE_BYTES",
     "MAX_INT_DIGITS",
+    "MAX_MEMBERS",
     "DENSE_WRITE_LIMIT",
     "read_json_file",
     "loads_json",
@@ -75,6 +76,8 @@ RUN_FORMAT = "teamgames.run/1"
 MAX_FILE_BYTES = 512 * 2**20
 #: Longest JSON integer accepted, in digits.
 MAX_INT_DIGITS = 4000
+#: Largest team a file may describe (arrays have one axis per member; NumPy allows 64 axes).
+MAX_MEMBERS = 32
 #: :func:`game_to_json` writes the transition densely when ``S * J * B * S`` is at most this.
 DENSE_WRITE_LIMIT = 2**16
 
@@ -352,6 +355,8 @@ def _count(x: Any, where: str) -> int:
 def _team_actions(x: Any, where: str) -> tuple[int, ...]:
     if type(x) is not list or not x:
         raise FormatError(f"{where}: expected a non-empty list of action counts, got {_json_type(x)}")
+    if len(x) > MAX_MEMBERS:
+        raise ResourceLimitError(f"{where}: {len(x)} team members, more than the limit of {MAX_MEMBERS}")
     return tuple(_count(m, f"{where}[{i}]") for i, m in enumerate(x))
 
 

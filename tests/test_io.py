@@ -46,6 +46,7 @@ def assert_same_game(a: tg.TeamGame, b: tg.TeamGame) -> None:
 
 
 # ---------------------------------------------------------------------------- round trips
+@settings(max_examples=100)
 @given(game_specs(), st.sampled_from(["auto", "dense", "sparse"]))
 def test_game_round_trip_is_exact(tmp_path_factory, spec, form):
     game = spec.build()
@@ -59,6 +60,7 @@ def test_game_round_trip_is_exact(tmp_path_factory, spec, form):
         assert not re.search(r"\d\.\d|e-?\d", text.split('"states"')[1]), "float in an exact file"
 
 
+@settings(max_examples=100)
 @given(game_specs())
 def test_reader_agrees_with_the_constructor(spec):
     # the hand-written JSON object (not produced by the writer) reads as the constructor builds
@@ -95,7 +97,7 @@ def test_exact_chain_file_keeps_rationals(tmp_path):
     assert back.exact is not None and back.exact.discount == Fraction(9, 10)
 
 
-@settings(max_examples=25)
+@settings(max_examples=100)
 @given(st.data())
 def test_policy_round_trip(tmp_path_factory, data):
     game = data.draw(games(max_states=3, max_members=3, max_actions=3))
@@ -177,7 +179,7 @@ def test_documented_signal_example_induces_the_stated_joint():
 
 
 # ---------------------------------------------------------------------------- invalid games
-@settings(max_examples=80)
+@settings(max_examples=300)
 @given(invalid_game_objects())
 def test_every_game_violation_is_refused_naming_the_key(case):
     obj, kind, exc, fragment = case
@@ -209,6 +211,17 @@ def test_sizes_are_checked_before_the_arrays():
     obj["adversary_actions"] = 30
     with pytest.raises(ResourceLimitError, match="sparse"):
         io.game_from_json(obj)
+
+
+def test_absurd_team_sizes_are_refused():
+    obj = _prop1_obj()
+    obj["team_actions"] = [1] * 100_000  # one joint action, but 100,002 array axes
+    with pytest.raises(ResourceLimitError, match="team_actions: 100000 team members"):
+        io.game_from_json(obj)
+    pol = {"format": "teamgames.policy/1", "kind": "joint", "team_actions": [1] * 5000,
+           "probabilities": {"S1": 1}}
+    with pytest.raises(ResourceLimitError, match="team_actions"):
+        io.policy_from_json(pol)
 
 
 def test_row_sum_above_one_names_the_row_in_sparse_form():
@@ -294,7 +307,7 @@ def test_missing_file_is_an_oserror(tmp_path):
 
 
 # ---------------------------------------------------------------------------- invalid policies
-@settings(max_examples=60)
+@settings(max_examples=200)
 @given(invalid_policy_objects())
 def test_every_policy_violation_is_refused_naming_the_key(case):
     obj, game, kind, exc, fragment = case
