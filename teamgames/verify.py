@@ -201,6 +201,18 @@ def _arbitrary(m: int, n: int, k: int, gamma: Fraction | None) -> Assessment:
                       None if gamma is None else False)
 
 
+def _ctde_suboptimal(m: int, n: int, k: int, gamma: Fraction | None) -> Assessment:
+    cid = "sec4.1.ctde-suboptimal"
+    at = None
+    if gamma is not None:
+        r = sym.chain_ratio(m, n, k, gamma)
+        at = r is not None and r > 1
+    if m >= 2 and n >= 3:
+        return Assessment(cid, "holds-conditionally", "m >= 2, n >= 3 and 0 < gamma < 1 (or k = 1): "
+                          "E_dec < E_cor in the chain games", None, at)
+    return Assessment(cid, "fails", "m = 1 or n = 2: E_dec = E_cor", None, at)
+
+
 def _prop2_omega(m: int, n: int, k: int, gamma: Fraction | None) -> Assessment:
     return Assessment("prop2.statement", "holds-conditionally",
                       "read as Omega(m^(k(n-2))) as m -> infinity for fixed gamma in (0, 1), n, k: "
@@ -367,6 +379,25 @@ _CLAIM_LIST: list[Claim] = [
           "team's value falls to the pure max-min value (0 in the Proposition 1 and 2 games).",
           ("observed-signal value", "pure max-min value"),
           _const("sec4.2.seed", "holds-conditionally", "z hidden from the adversary")),
+    Claim("sec4.1.ctde-suboptimal", "prop2", "Sec. 4.1 (after Proposition 2)",
+          "In robust MARL settings CTDE (decentralized) algorithms may no longer achieve optimal "
+          "performance.", "holds-conditionally", "m >= 2, n >= 3, 0 < gamma < 1",
+          "E_dec < E_cor strictly in the chain games exactly when m >= 2, n >= 3 and gamma > 0 (ratio "
+          "R^k > 1); for a team of one (n = 2) decentralized play loses nothing.",
+          ("ratio", "solvers"), _ctde_suboptimal),
+    Claim("sec4.1.terminology", "prop1", "Sec. 4.1 (definitions)",
+          "'Correlated equilibrium' is the equilibrium of the optimal correlated team policy; "
+          "'decentralized equilibrium' that of the optimal decentralized policy.", "holds", None,
+          "Imprecise name: this is the team's max-min value with a correlation device (TMECor; the team "
+          "acting as one player), not Aumann's correlated equilibrium (no incentive constraints); the "
+          "values are max-min values of the team committing first, which is how they are computed here.",
+          ("definition",), _const("sec4.1.terminology", "holds")),
+    Claim("sec4.2.deterministic", "pou", "Sec. 4.2 (citing Puterman 2014)",
+          "In an MDP or a fully observable fully cooperative correlated multi-agent MDP there is an "
+          "optimal deterministic policy.", "holds", None,
+          "True (an adversary with one action): the pure max-min value equals E_cor; with an adversary it "
+          "fails (sec4.2.stochastic).", ("pure max-min value = E_cor on cooperative random games",),
+          _const("sec4.2.deterministic", "holds")),
     Claim("sec4.1.cooperative", "pou", "Sec. 4.1 (citing Lauer & Riedmiller 2000)",
           "Decentralized executed policies achieve optimal performance in fully observable fully "
           "cooperative problems.", "holds", None,
@@ -663,10 +694,13 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
                    f"same exact worst-case value, within the certified interval of E_cor",
                    eq and wv.exact == wj.exact and rc.lower - slack <= wv.value <= rc.upper + 1e-9,
                    f"{wv.value:.12g} in [{rc.lower:.12g}, {rc.upper:.12g}]")
-        K = 3
-        rep = finite_signal_report(g, x_rat, wj.values, K, e_cor=float(wj.value))
-        checks.add(f"random game {i}, K={K}: rounding loss within the certified bound", rep.bound_holds,
-                   f"loss {rep.e_cor - rep.value:.6g} <= {rep.loss_bound:.6g}")
+        reps = {}
+        for K in (1, 2, 3, 5, 8):
+            rep = finite_signal_report(g, x_rat, wj.values, K, e_cor=float(wj.value))
+            checks.add(f"random game {i}, K={K}: rounding loss within the certified bound", rep.bound_holds,
+                       f"loss {rep.e_cor - rep.value:.6g} <= {rep.loss_bound:.6g}")
+            reps[K] = rep
+        rep = reps[3]
         pmr = pure_maxmin_value(g)
         ob, obx = observed_signal_value(g, sg.policy)
         checks.add(f"random game {i}: observed-signal value <= pure max-min value <= E_cor",
@@ -674,7 +708,8 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
                    and float(pmr.exact) <= rc.upper + 1e-9)
         rand.append({"game": g.name, "e_cor": rc.value, "levels": sg.policy.n_levels,
                      "k3_value": rep.value, "k3_loss_bound": rep.loss_bound, "pure_maxmin": pmr.value,
-                     "observed_signal_value": ob})
+                     "observed_signal_value": ob,
+                     "finite": {K: {"value": r.value, "loss_bound": r.loss_bound} for K, r in reps.items()}})
     ratio = sym.chain_ratio(m, n, k, g0)
     return {
         "game": f"chain-m{m}-n{n}-k{k}",
@@ -734,6 +769,7 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
     # fully cooperative (one adversary action): a deterministic optimal joint policy is a product policy
     from .correlated import solve_correlated
     from .families import random_game
+    from .signal import pure_maxmin_value
 
     for i in range(2):
         cg = random_game(3, [2, 2], 1, gamma=0.8, rng=seed + 100 + i)
@@ -744,6 +780,9 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
         wv = worst_case_value(cg, prod).value
         checks.add(f"cooperative random game {i} (one adversary action): a pure product policy attains E_cor",
                    rc.lower - 1e-7 <= wv <= rc.upper + 1e-9, f"{wv:.12g} in [{rc.lower:.12g}, {rc.upper:.12g}]")
+        pm = pure_maxmin_value(cg)
+        checks.add(f"cooperative random game {i}: the pure max-min value (deterministic policies) equals E_cor",
+                   rc.lower - 1e-7 <= pm.value <= rc.upper + 1e-7, f"{pm.value:.12g}")
     # random nonnegative normal-form games
     mm, tt = m, t
     if m**t > 16:
@@ -927,6 +966,20 @@ def claims_markdown() -> str:
         "- If the adversary also observes z, every level is a pure joint action it sees: the value "
         "collapses to the pure max-min value V(s) = max\\_j min\\_b Q\\_V(s, j, b), which is 0 in the "
         "chain games for m >= 2.",
+        "",
+        "## Reproduce",
+        "",
+        "- `python -m proofs.prop1` (and `prop2`, `prop3`, `pou`): the symbolic proofs, step by step; "
+        "exit 0 iff every step is proven.",
+        "- `teamgames verify prop2 --m 3 --n 4 --k 5 [--gamma 9/10] [--format json]`: the proofs, the "
+        "game solved by both solvers, every number compared with the closed forms, each claim assessed "
+        "at these parameters. Without `--gamma` the statements are proven for all gamma and the "
+        "numerics run on gamma in {1/2, 9/10}.",
+        "- JSON: `proposition`, `params`, `e_cor`, `e_dec`, `ratio` (floats at the headline gamma, with "
+        "`e_cor_exact`, `e_dec_exact`, `ratio_exact` as \"p/q\" strings), `claims` (each `claim`, "
+        "`status`, `condition`, `gamma_bound`, `holds_at_gamma`), `checks` (each `check`, `ok`, "
+        "`detail`), `consistent` and `seconds`. Exit 0 when the toolkit's numbers agree with its "
+        "proofs (false claims are findings), 1 when they do not, 2 on bad input.",
         "",
     ]
     return "\n".join(lines)
