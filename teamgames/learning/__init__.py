@@ -17,19 +17,25 @@ from .adversaries import (
     UniformAdversary,
     make_adversary,
 )
+from .policy_gradient import train_pg
 from .qlearning import greedy_signal_policy, train_q
 from .result import LearningResult
+from .run import LEARNERS, equilibrium_values, learn
 from .signal import SharedSignal
 
 __all__ = [
     "ADVERSARIES",
     "BestResponseAdversary",
+    "LEARNERS",
     "LearningAdversary",
     "LearningResult",
     "MistakeModel",
     "SharedSignal",
     "UniformAdversary",
+    "equilibrium_values",
     "greedy_signal_policy",
+    "learn",
     "make_adversary",
+    "train_pg",
     "train_q",
 ]
