@@ -32,6 +32,7 @@ Fraction(1, 2)
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -613,7 +614,11 @@ def dumps_game(obj: dict[str, Any]) -> str:
 def _write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write a file atomically (a temporary file in the same directory, then a rename)."""
     target = Path(path)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    if target.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "Is a directory", str(target))
+    if not target.parent.is_dir():
+        raise FileNotFoundError(errno.ENOENT, "No such directory", str(target.parent))
+    tmp = target.parent / f".{target.name}.{os.getpid()}.tmp"
     try:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)

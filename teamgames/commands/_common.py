@@ -64,6 +64,16 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 0")
+    return v
+
+
 def _int_list(text: str) -> list[int]:
     try:
         out = [int(x) for x in text.replace("x", ",").split(",") if x.strip()]
@@ -89,7 +99,7 @@ def add_game_source(p: argparse.ArgumentParser, *, positional: bool = True) -> N
     g.add_argument("--team-actions", type=_int_list, help="members' action counts, e.g. 3,3,3 (random)")
     g.add_argument("--adversary-actions", type=_positive_int, help="adversary action count (random)")
     g.add_argument("--successors", type=_positive_int, help="successors per row, sparse (random)")
-    g.add_argument("--seed", type=int, default=None, help="seed for random games")
+    g.add_argument("--seed", type=_seed, default=None, help="seed for random games (an integer >= 0)")
     g.add_argument("--payoff", help="payoff JSON file (normal-form): nested list [m_1..m_T, m_adv]")
 
 
