@@ -379,7 +379,8 @@ def learning_curves(runs: Sequence[Any], *, labels: Sequence[str] | None = None,
         ``curve.worst_case_value``, optional ``e_cor``, ``e_dec``, ``learner``, ``adversary``) or
         :class:`teamgames.learning.LearningResult` objects.
     labels
-        One legend label per run (default: learner and adversary).
+        One legend label per run (default: learner and adversary); runs with the same label (the
+        seeds of one setting) share a colour and a legend entry.
     ax
         Axes to draw on; a new figure if None.
 
@@ -397,10 +398,13 @@ def learning_curves(runs: Sequence[Any], *, labels: Sequence[str] | None = None,
         raise ValueError("learning_curves: one label per run")
     fig, ax = _axes(ax)
     refs: dict[tuple[str, float], None] = {}
+    colors: dict[str, str] = {}
     for i, run in enumerate(data):
         name = labels[i] if labels is not None else f"{run.get('learner', 'run')} vs {run.get('adversary', '?')}"
-        ax.plot(run["curve"]["steps"], run["curve"]["worst_case_value"], "-", color=f"C{i % 10}",
-                label=f"{name}: worst-case value")
+        first = name not in colors
+        color = colors.setdefault(name, f"C{len(colors) % 10}")
+        ax.plot(run["curve"]["steps"], run["curve"]["worst_case_value"], "-", color=color, alpha=0.8,
+                label=name if first else None)
         for key in ("e_cor", "e_dec"):
             if _finite(run.get(key)):
                 refs.setdefault((key, round(float(run[key]), 12)), None)
@@ -408,7 +412,7 @@ def learning_curves(runs: Sequence[Any], *, labels: Sequence[str] | None = None,
         ax.axhline(v, color="k", lw=1, ls="--" if key == "e_cor" else ":",
                    label=(r"$E_{cor}$" if key == "e_cor" else r"$E_{dec}$") + f" = {v:.4g}")
     ax.set_xlabel("training steps (environment steps; policy-gradient iterations)")
-    ax.set_ylabel("worst-case value of the team policy (expected discounted team reward)")
+    ax.set_ylabel("worst-case value (expected discounted reward)")
     ax.set_title("Learning curves against a best-responding adversary")
     _legend(ax)
     return fig
