@@ -123,7 +123,6 @@ from fractions import Fraction
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from ._rng import RngLike, as_generator
@@ -287,6 +286,32 @@ def _exact_value(Qt: NDArray[np.float64], xs: Sequence[Sequence[Fraction]]) -> F
 
 
 # ============================================================================ LP kernel
+class _Matrix:
+    """A CSR matrix as plain arrays (what HiGHS takes), with each entry's row for ``A^T y``."""
+
+    __slots__ = ("indptr", "indices", "data", "shape", "row_of")
+
+    def __init__(self, indptr: NDArray[np.int32], indices: NDArray[np.int32], data: NDArray[np.float64],
+                 shape: tuple[int, int], row_of: NDArray[np.int64] | None = None) -> None:
+        self.indptr, self.indices, self.data, self.shape = indptr, indices, data, shape
+        self.row_of = (np.repeat(np.arange(shape[0]), np.diff(indptr)) if row_of is None else row_of)
+
+    @classmethod
+    def from_dense(cls, M: NDArray[np.float64]) -> "_Matrix":
+        rows, cols = np.nonzero(M)
+        indptr = np.searchsorted(rows, np.arange(M.shape[0] + 1)).astype(np.int32)
+        return cls(indptr, cols.astype(np.int32), M[rows, cols].astype(np.float64), M.shape,
+                   rows.astype(np.int64))
+
+    def rmatvec(self, y: NDArray[np.float64], *, absolute: bool = False) -> NDArray[np.float64]:
+        """``A^T y`` (or ``|A|^T |y|``)."""
+        if absolute:
+            w = np.abs(self.data) * np.abs(y)[self.row_of]
+        else:
+            w = self.data * y[self.row_of]
+        return np.bincount(self.indices, weights=w, minlength=self.shape[1])
+
+
 class _LP:
     """A reusable HiGHS instance with status checks and a rounding-safe dual bound."""
 
@@ -304,8 +329,9 @@ class _LP:
         self.h.setOptionValue("presolve", "off")
         self.failures = 0
         self.last_basis: Any = None
+        self._inf = highspy.kHighsInf
 
-    def solve(self, *, c: NDArray[np.float64], A: sp.csr_array, row_lo: NDArray[np.float64],
+    def solve(self, *, c: NDArray[np.float64], A: _Matrix, row_lo: NDArray[np.float64],
               row_hi: NDArray[np.float64], col_lo: NDArray[np.float64], col_hi: NDArray[np.float64],
               safe: bool, basis: Any = None) -> tuple[NDArray[np.float64], float] | None:
         """Maximize ``c z`` over ``row_lo <= A z <= row_hi``, ``col_lo <= z <= col_hi``.
@@ -321,8 +347,8 @@ class _LP:
         lp.col_cost_ = c
         lp.col_lower_ = col_lo
         lp.col_upper_ = col_hi
-        lp.row_lower_ = np.where(np.isfinite(row_lo), row_lo, -hs.kHighsInf)
-        lp.row_upper_ = np.where(np.isfinite(row_hi), row_hi, hs.kHighsInf)
+        lp.row_lower_ = np.maximum(row_lo, -self._inf)
+        lp.row_upper_ = np.minimum(row_hi, self._inf)
         lp.sense_ = hs.ObjSense.kMaximize
         lp.a_matrix_.format_ = hs.MatrixFormat.kRowwise
         lp.a_matrix_.num_col_ = n_col
@@ -341,19 +367,18 @@ class _LP:
             return None
         sol = h.getSolution()
         z = np.asarray(sol.col_value, dtype=np.float64)
-        self.last_basis = h.getBasis() if safe else None
         if not safe:
             return z, float(h.getInfo().objective_function_value)
+        self.last_basis = h.getBasis()
         y = np.asarray(sol.row_dual, dtype=np.float64)
-        bound = min(_safe_dual_bound(c, A, row_lo, row_hi, col_lo, col_hi, y),
-                    _safe_dual_bound(c, A, row_lo, row_hi, col_lo, col_hi, -y))
+        bound = _safe_dual_bound(c, A, row_lo, row_hi, col_lo, col_hi, y)
         if not math.isfinite(bound):
             self.failures += 1
             return None
         return z, bound
 
 
-def _safe_dual_bound(c: NDArray[np.float64], A: sp.csr_array, row_lo: NDArray[np.float64],
+def _safe_dual_bound(c: NDArray[np.float64], A: _Matrix, row_lo: NDArray[np.float64],
                      row_hi: NDArray[np.float64], col_lo: NDArray[np.float64],
                      col_hi: NDArray[np.float64], y: NDArray[np.float64]) -> float:
     """A rounding-safe weak-duality bound on ``max c z`` (Neumaier & Shcherbina 2004).
@@ -361,20 +386,28 @@ def _safe_dual_bound(c: NDArray[np.float64], A: sp.csr_array, row_lo: NDArray[np
     For any multipliers ``y``, ``c z = y^T A z + d^T z`` with ``d = c - A^T y``; maximizing each term
     over the row range and the column box gives ``sum_r max_{t in [lo_r, hi_r]} y_r t +
     sum_j max_{z_j in [lo_j, hi_j]} d_j z_j``.  Multipliers pointing at an infinite side are set to
-    zero.  The floating-point error of the evaluation is bounded by ``k * eps * (sum of absolute
+    zero.  Both sign conventions of ``y`` are tried (each gives a valid bound) and the smaller is
+    kept.  The floating-point error of the evaluation is bounded by ``k * eps * (sum of absolute
     terms)`` with ``k`` the number of operations, which is added.
     """
-    y = np.where(y > 0, np.where(np.isfinite(row_hi), y, 0.0), np.where(np.isfinite(row_lo), y, 0.0))
-    h = np.where(y > 0, y * np.where(np.isfinite(row_hi), row_hi, 0.0),
-                 y * np.where(np.isfinite(row_lo), row_lo, 0.0))
-    d = c - A.T @ y
-    g = np.maximum(d * col_lo, d * col_hi)
-    total = float(h.sum() + g.sum())
-    absA = abs(A)
-    scale = float(np.abs(h).sum() + ((np.abs(c) + absA.T @ np.abs(y))
-                                     * np.maximum(np.abs(col_lo), np.abs(col_hi))).sum())
-    k = A.nnz + A.shape[0] + 2 * A.shape[1] + 8
-    return total + 4.0 * k * _EPS * scale + 1e-300
+    fin_hi = np.isfinite(row_hi)
+    fin_lo = np.isfinite(row_lo)
+    hi0 = np.where(fin_hi, row_hi, 0.0)
+    lo0 = np.where(fin_lo, row_lo, 0.0)
+    aty = A.rmatvec(y)
+    k = A.data.size + A.shape[0] + 2 * A.shape[1] + 8
+    best = _INF
+    for sgn in (1.0, -1.0):
+        ys = sgn * y
+        ys = np.where(ys > 0, np.where(fin_hi, ys, 0.0), np.where(fin_lo, ys, 0.0))
+        h = np.where(ys > 0, ys * hi0, ys * lo0)
+        d = c - A.rmatvec(ys) if not np.array_equal(np.abs(ys), np.abs(y)) else c - sgn * aty
+        g = np.maximum(d * col_lo, d * col_hi)
+        total = float(h.sum() + g.sum())
+        scale = float(np.abs(h).sum() + ((np.abs(c) + A.rmatvec(ys, absolute=True))
+                                         * np.maximum(np.abs(col_lo), np.abs(col_hi))).sum())
+        best = min(best, total + 4.0 * k * _EPS * scale + 1e-300)
+    return best
 
 
 # ============================================================================ the relaxation
@@ -465,12 +498,31 @@ class _Relaxation:
         self.fixed_vals = np.concatenate(vals)
         self.fixed_lo = np.concatenate(lo)
         self.fixed_hi = np.concatenate(hi)
+        # gathers into the flat bound vector [l_1 | .. | l_T | 1] (the last entry pads products)
+        xflat = np.concatenate([[0], np.cumsum(self.dims)]).astype(np.int64)
+        pad = int(xflat[-1])
+
+        def gather(S: tuple[int, ...], aS: NDArray[np.int64]) -> NDArray[np.int64]:
+            g = np.full((aS.shape[0], max(T, 1)), pad, dtype=np.int64)
+            for p, k in enumerate(S):
+                g[:, p] = xflat[k] + aS[:, p]
+            return g
+
+        gcols = [np.arange(J)]
+        gcs = [gather(full, joint)]
+        for S in subsets:
+            gcols.append(self.off[S] + np.arange(self.acts[S].shape[0]))
+            gcs.append(gather(S, self.acts[S]))
+        self.g_cols = np.concatenate(gcols)
+        self.g_col_factors = np.concatenate(gcs)
+        mc_gi: list[NDArray[np.int64]] = []
+        mc_gr: list[NDArray[np.int64]] = []
         # McCormick blocks: (S, i) for |S| >= 2 (one i when |S| = 2, the product is symmetric)
         self.mc: list[tuple[tuple[int, ...], int, NDArray[np.int64], NDArray[np.int64]]] = []
         for S in [*subsets, full]:
             if len(S) < 2:
                 continue
-            for i in (S[:1] if len(S) == 2 else S):
+            for i in (S[:1] if len(S) == 2 else (S[-1:] if len(S) == T else S)):
                 rest = tuple(k for k in S if k != i)
                 aS = self.acts[S]
                 pos_i = S.index(i)
@@ -484,8 +536,9 @@ class _Relaxation:
                 rows.append(np.repeat(r + np.arange(4 * n_S), 3))
                 trip = np.stack([wcol, ycol, xcol], axis=1)
                 cols.append(np.repeat(trip[:, None, :], 4, axis=1).reshape(-1))
-                # members' actions of S (for bound products): aS, with S, i, rest positions
                 self.mc.append((S, i, aS, np.asarray(rest_cols, dtype=np.int64)))
+                mc_gi.append(xflat[i] + a_i)
+                mc_gr.append(gather(rest, aS[:, rest_cols])[:, :max(T - 1, 1)])
                 r += 4 * n_S
         self.n_row = r
         all_rows = np.concatenate(rows)
@@ -497,60 +550,48 @@ class _Relaxation:
         self.c = np.zeros(self.n_col)
         self.c[J] = 1.0
         self.orders = tuple(orders)
+        self.row_of = all_rows[order].astype(np.int64)
+        n_mc_groups = sum(g.size for g in mc_gi)
+        self.mc_gi = np.concatenate(mc_gi) if mc_gi else np.zeros(0, np.int64)
+        self.mc_gr = np.concatenate(mc_gr) if mc_gr else np.zeros((0, 1), np.int64)
+        self.V0 = np.zeros((n_mc_groups, 4, 3))
+        self.V0[:, :, 0] = 1.0
+        self.lo0 = np.full((n_mc_groups, 4), -_INF)
+        self.hi0 = np.full((n_mc_groups, 4), _INF)
 
     # ---------------------------------------------------------------- one node
     def build(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]
               ) -> dict[str, Any]:
         """The LP of the box ``lows <= x <= ups`` as keyword arguments of :meth:`_LP.solve`."""
-        J = self.J
-        col_lo = np.zeros(self.n_col)
-        col_hi = np.ones(self.n_col)
-
-        def bounds(S: tuple[int, ...], aS: NDArray[np.int64]) -> tuple[NDArray[np.float64],
-                                                                      NDArray[np.float64]]:
-            L = np.ones(aS.shape[0])
-            U = np.ones(aS.shape[0])
-            for p, k in enumerate(S):
-                L = L * lows[k][aS[:, p]]
-                U = U * ups[k][aS[:, p]]
-            return L, np.minimum(U, 1.0)
-
-        for S in self.subsets:
-            L, U = bounds(S, self.acts[S])
-            o = self.off[S]
-            col_lo[o:o + L.size] = L
-            col_hi[o:o + U.size] = U
-        Lw, Uw = bounds(tuple(range(self.T)), self.joint)
-        col_lo[:J] = Lw
-        col_hi[:J] = Uw
-        col_lo[J], col_hi[J] = self.qmin, self.qmax
-        mc_vals, mc_lo, mc_hi = [], [], []
-        for S, i, aS, rest_cols in self.mc:
-            pos_i = S.index(i)
-            li = lows[i][aS[:, pos_i]]
-            ui = ups[i][aS[:, pos_i]]
-            rest = tuple(S[p] for p in rest_cols)
-            L, U = bounds(rest, aS[:, rest_cols])
-            n = aS.shape[0]
-            one = np.ones(n)
-            # (1) w - l y - L x >= -l L   (2) w - u y - U x >= -u U
-            # (3) w - l y - U x <= -l U   (4) w - u y - L x <= -u L
-            v = np.stack([
-                np.stack([one, -li, -L], axis=1),
-                np.stack([one, -ui, -U], axis=1),
-                np.stack([one, -li, -U], axis=1),
-                np.stack([one, -ui, -L], axis=1),
-            ], axis=1)
-            mc_vals.append(v.reshape(-1))
-            mc_lo.append(np.stack([-li * L, -ui * U, np.full(n, -_INF), np.full(n, -_INF)],
-                                  axis=1).reshape(-1))
-            mc_hi.append(np.stack([np.full(n, _INF), np.full(n, _INF), -li * U, -ui * L],
-                                  axis=1).reshape(-1))
-        vals = np.concatenate([self.fixed_vals, *mc_vals])
-        A = sp.csr_array((vals[self.perm], self.csr_indices, self.csr_indptr),
-                         shape=(self.n_row, self.n_col))
-        row_lo = np.concatenate([self.fixed_lo, *mc_lo])
-        row_hi = np.concatenate([self.fixed_hi, *mc_hi])
+        xl = np.concatenate([*lows, [1.0]])
+        xu = np.concatenate([*ups, [1.0]])
+        col_lo = np.empty(self.n_col)
+        col_hi = np.empty(self.n_col)
+        col_lo[self.g_cols] = xl[self.g_col_factors].prod(axis=1)
+        col_hi[self.g_cols] = np.minimum(xu[self.g_col_factors].prod(axis=1), 1.0)
+        col_lo[self.J], col_hi[self.J] = self.qmin, self.qmax
+        li = xl[self.mc_gi]
+        ui = xu[self.mc_gi]
+        L = xl[self.mc_gr].prod(axis=1)
+        U = np.minimum(xu[self.mc_gr].prod(axis=1), 1.0)
+        # rows per group: (1) w - l y - L x >= -l L   (2) w - u y - U x >= -u U
+        #                 (3) w - l y - U x <= -l U   (4) w - u y - L x <= -u L
+        V = self.V0.copy()
+        V[:, 0, 1] = V[:, 2, 1] = -li
+        V[:, 1, 1] = V[:, 3, 1] = -ui
+        V[:, 0, 2] = V[:, 3, 2] = -L
+        V[:, 1, 2] = V[:, 2, 2] = -U
+        lo4 = self.lo0.copy()
+        hi4 = self.hi0.copy()
+        lo4[:, 0] = -li * L
+        lo4[:, 1] = -ui * U
+        hi4[:, 2] = -li * U
+        hi4[:, 3] = -ui * L
+        vals = np.concatenate([self.fixed_vals, V.reshape(-1)])
+        A = _Matrix(self.csr_indptr, self.csr_indices, vals[self.perm], (self.n_row, self.n_col),
+                    self.row_of)
+        row_lo = np.concatenate([self.fixed_lo, lo4.reshape(-1)])
+        row_hi = np.concatenate([self.fixed_hi, hi4.reshape(-1)])
         return {"c": self.c, "A": A, "row_lo": row_lo, "row_hi": row_hi, "col_lo": col_lo,
                 "col_hi": col_hi}
 
@@ -606,8 +647,8 @@ class _Primal:
         k = int(np.argmax(cols))
         if m == 1:
             return np.ones(1)
-        A = sp.csr_array(np.vstack([np.concatenate([-R[:, b], [1.0]]) for b in range(B)]
-                                   + [np.concatenate([np.ones(m), [0.0]])]))
+        A = _Matrix.from_dense(np.vstack([np.hstack([-R.T, np.ones((B, 1))]),
+                                          np.concatenate([np.ones(m), [0.0]])[None, :]]))
         row_lo = np.concatenate([np.full(B, -_INF), [1.0]])
         row_hi = np.concatenate([np.zeros(B), [1.0]])
         c = np.zeros(m + 1)
@@ -859,12 +900,14 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any], relax: "_Relaxatio
             cbasis = lp.last_basis
             _, cm = relax.split(cz)
             # primal: the relaxation's marginals with the last member's exact best response
-            cand = [np.clip(x, l_, u_) for x, l_, u_ in zip(cm, clo, cup, strict=True)]
-            cand = [x / x.sum() if x.sum() > 0 else np.full(x.size, 1.0 / x.size) for x in cand]
-            cand[-1] = primal.best_response(cand, T - 1)
-            v0 = primal.value(cand)
-            if cb - v0 <= 4 * target or state["nodes"] % 16 == 0:
-                primal.local_search(cand, rounds=10)
+            # (every fourth node: the incumbent is usually found early and the LPs cost time)
+            if state["nodes"] % 4 == 0:
+                cand = [np.clip(x, l_, u_) for x, l_, u_ in zip(cm, clo, cup, strict=True)]
+                cand = [x / x.sum() if x.sum() > 0 else np.full(x.size, 1.0 / x.size) for x in cand]
+                cand[-1] = primal.best_response(cand, T - 1)
+                v0 = primal.value(cand)
+                if cb - v0 <= 4 * target or state["nodes"] % 32 == 0:
+                    primal.local_search(cand, rounds=10)
             push(cb, clo, cup, cz, cbasis)
     return "optimal"
 
@@ -1050,8 +1093,14 @@ class _StageCache:
         self.nodes = 0
 
     def solve(self, Q: NDArray[np.float64], *, abs_tol: float, incumbent: Sequence[NDArray[np.float64]],
-              deadline: float) -> tuple[float, float, tuple[tuple[Fraction, ...], ...], Fraction, str]:
-        """``(lower, upper, exact strategies, exact lower, status)`` of the stage ``Q`` (shape (J, B))."""
+              deadline: float, repeat_tol: float
+              ) -> tuple[float, float, tuple[tuple[Fraction, ...], ...], Fraction, str]:
+        """``(lower, upper, exact strategies, exact lower, status)`` of the stage ``Q`` (shape (J, B)).
+
+        A normalized stage met again but solved too loosely is re-solved at the normalized
+        tolerance ``repeat_tol`` (the tightest any stage of the sweep can ask for), so that a
+        structure repeated across states and sweeps is solved at most twice.
+        """
         Qt = Q.reshape(*self.dims, Q.shape[-1])
         beta = float(Q.min())
         alpha = float(Q.max()) - beta
@@ -1073,6 +1122,8 @@ class _StageCache:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
                 raise _OutOfTime
+            if hit is not None:
+                need = min(need, max(repeat_tol, 1e-11))
             sol = solve_stage_decentralized(Qn, self.dims, abs_tol=need,
                                             time_limit=None if math.isinf(deadline) else remaining,
                                             incumbent=incumbent, rng=self.rng)
@@ -1206,7 +1257,7 @@ def solve_decentralized(
     values_upper = np.full(S, _INF)
     status = "iteration_limit"
     iterations = 0
-    stage_tol = max(stage_target, 1e-3 * max(1.0, game.reward_range))
+    stage_tol = max(stage_target, 1e-4 * max(1.0, game.reward_range))
     stage_status: dict[str, int] = {}
     while iterations < max_iter:
         if time.perf_counter() > deadline:
@@ -1215,13 +1266,16 @@ def solve_decentralized(
         iterations += 1
         Q = game.q_values(V)
         qerr = _q_rounding_error(game, V)
+        spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
+        repeat_tol = stage_target / max(spread, 1e-300)
         margs = [np.array(m, dtype=np.float64) for m in policy.marginals]
         U = np.empty(S)
         new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in dims]
         try:
             for s in range(S):
                 _, up, xs, _, st = cache.solve(Q[s], abs_tol=stage_tol,
-                                               incumbent=[m[s] for m in margs], deadline=deadline)
+                                               incumbent=[m[s] for m in margs], deadline=deadline,
+                                               repeat_tol=repeat_tol)
                 stage_status[st] = stage_status.get(st, 0) + 1
                 U[s] = up + qerr[s]
                 for i, x in enumerate(xs):
@@ -1234,7 +1288,9 @@ def solve_decentralized(
         bound += 4 * _EPS * (np.abs(U) + gamma * delta / (1.0 - gamma))
         values_upper = np.minimum(values_upper, bound)
         policy = ProductPolicy.from_arrays([np.array(x, dtype=object) for x in new_x])
+        previous = lower
         lower, ex_vals, ex_val = _policy_lower(game, policy, use_exact)
+        improvement = max(0.0, float(np.max(lower - previous)))
         if float(game.initial @ lower) >= float(game.initial @ best[1]):
             best = (policy, lower, ex_vals, ex_val)
         V = lower.copy()
@@ -1245,7 +1301,9 @@ def solve_decentralized(
         if time.perf_counter() > deadline:
             status = "time_limit"
             break
-        stage_tol = max(stage_target, min(stage_tol, 0.05 * gap * (1.0 - gamma)))
+        # tighten the stages as the policy settles: once an improvement step gains little, the
+        # remaining gap is the stages' own, and the next sweep solves them to the target
+        stage_tol = max(stage_target, min(stage_tol, 0.1 * improvement * (1.0 - gamma)))
     policy, lower, ex_vals, ex_val = best
     values_upper = np.maximum(values_upper, lower)
     lo = float(game.initial @ lower)
