@@ -35,7 +35,7 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("game", help="write a built-in game to a file, or summarize a game file",
                        description="Write a built-in game to a teamgames.game/1 file, or summarize one.")
     gsub = p.add_subparsers(dest="game_command", metavar="SUBCOMMAND", parser_class=type(p))
-    p.set_defaults(run=_no_subcommand, parser=p)
+    p.set_defaults(run=run)
 
     mk = gsub.add_parser("make", help="write a built-in game to a teamgames.game/1 file",
                          description="Write a built-in game (prop1, chain, random, normal-form) to a "
@@ -186,5 +186,10 @@ def run_show(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Dispatch to the subcommand."""
-    return int(args.run(args))
+    """Dispatch to the subcommand (``make`` or ``show``)."""
+    command = getattr(args, "game_command", None)
+    if command == "make":
+        return run_make(args)
+    if command == "show":
+        return run_show(args)
+    return _no_subcommand(args)
