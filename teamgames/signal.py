@@ -15,7 +15,9 @@ hidden from the adversary) with an atomless distribution, deterministic member p
   ``Q* = r + gamma P V*`` the worst-case value drops by at most
   ``max_s TV_s span(Q*_s) / (1 - gamma)``; nothing is lost when ``K x*`` is integral (``K`` a multiple
   of the LCM of the denominators).  In the chain games the best ``K``-level value is the chain value
-  with agreement probability ``floor(K/m)/K`` (:func:`chain_signal_policy`).
+  with agreement probability ``floor(K/m)/K`` (:func:`chain_signal_policy`); in general the best
+  ``K``-level value is computed by :func:`best_signal_value` (small games: count vectors enumerated,
+  optimality checked exactly).
 * :func:`observed_signal_value` and :func:`pure_maxmin_value`: an adversary that also observes ``z``
   sees the pure joint action it selects, and the value collapses to the team's pure max-min value
   ``V(s) = max_j min_b Q_V(s, j, b)`` (0 in the chain games when ``m >= 2``).
@@ -24,6 +26,7 @@ hidden from the adversary) with an atomless distribution, deterministic member p
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from dataclasses import dataclass
 from fractions import Fraction
@@ -48,6 +51,9 @@ __all__ = [
     "pure_maxmin_value",
     "observed_signal_value",
     "exact_q_values",
+    "BestSignalResult",
+    "best_signal_value",
+    "compositions",
 ]
 
 
@@ -437,3 +443,142 @@ def observed_signal_value(game: TeamGame, policy: SignalPolicy) -> tuple[float, 
     V, _, _, _ = solve_mdp(r, P, game.discount, sense="min")
     per = (V.reshape(S, K) * wf[None, :]).sum(axis=1)
     return float(np.dot(game.initial, per)), None
+
+
+# ============================================================================ best K-level value
+def compositions(total: int, parts: int) -> NDArray[np.int64]:
+    """All vectors of ``parts`` nonnegative integers summing to ``total``, shape ``(N, parts)``.
+
+    >>> compositions(2, 2).tolist()
+    [[2, 0], [1, 1], [0, 2]]
+    """
+    rows = []
+    for bars in itertools.combinations(range(total + parts - 1), parts - 1):
+        prev, row = -1, []
+        for b in bars:
+            row.append(b - prev - 1)
+            prev = b
+        row.append(total + parts - 1 - prev - 1)
+        rows.append(row)
+    return np.array(rows, dtype=np.int64).reshape(-1, parts)
+
+
+@dataclass(frozen=True, eq=False)
+class BestSignalResult:
+    """The best worst-case value of deterministic policies of a ``K``-level equally likely signal.
+
+    Attributes
+    ----------
+    levels
+        ``K``.
+    policy
+        An optimal :class:`SignalPolicy`.
+    value, values
+        Its worst-case value (initial distribution, per state).
+    exact, exact_values
+        Exact values when the game is rational; then ``proven`` says whether the exact optimality
+        check passed (no count vector improves on the values in any state).
+    upper
+        A certified upper bound on the best ``K``-level value (value iteration's contraction bound;
+        equal to ``value`` when ``proven``).
+    proven
+        Whether ``value`` is proven optimal.
+    """
+
+    levels: int
+    policy: SignalPolicy
+    value: float
+    values: NDArray[np.float64]
+    exact: Fraction | None
+    exact_values: tuple[Fraction, ...] | None
+    upper: float
+    proven: bool
+
+
+def best_signal_value(game: TeamGame, levels: int, *, tol: float = 1e-12, max_iter: int = 100_000,
+                      max_compositions: int = 200_000) -> BestSignalResult:
+    r"""The best worst-case value with ``K`` equally likely signal levels hidden from the adversary.
+
+    A ``K``-level policy induces joint distributions ``c / K`` with integer counts ``c``
+    (``sum_j c_j = K``), so the value is the fixed point of the monotone ``gamma``-contraction
+
+    .. math::
+
+        (T_K V)(s) = \max_{c \in \mathbb{Z}_{\ge 0}^J,\ \sum_j c_j = K}\ \min_b
+        \frac{1}{K} \sum_j c_j \big(r(s,j,b) + \gamma P(\cdot|s,j,b) V\big)
+
+    (the argument of :func:`teamgames.symbolic.prove_chain_optimality` with the team restricted to
+    these distributions).  The stage maximum is found by enumerating the ``C(K+J-1, J-1)`` count
+    vectors; value iteration gives the policy, whose exact worst-case value is then checked against
+    every count vector in Fractions (for a rational game): no improvement means it is the optimum.
+
+    Raises
+    ------
+    ResourceLimitError
+        If there are more than ``max_compositions`` count vectors.
+    """
+    from .errors import ResourceLimitError
+    from .evaluate import worst_case_value
+
+    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+        raise GameValidationError(f"levels: expected an integer >= 1, got {levels!r}")
+    S, J = game.n_states, game.n_joint
+    if math.comb(levels + J - 1, J - 1) > max_compositions:
+        raise ResourceLimitError(
+            f"levels: {math.comb(levels + J - 1, J - 1)} count vectors exceed max_compositions={max_compositions}")
+    C = compositions(levels, J)
+    K = levels
+    gamma = game.discount
+    V = np.zeros(S)
+    prev_gap = math.inf
+    choice = np.zeros(S, dtype=np.int64)
+    for _ in range(max_iter):
+        Q = game.q_values(V)                                    # (S, J, B)
+        stage = np.einsum("nj,sjb->snb", C, Q).min(axis=2) / K   # (S, N)
+        choice = stage.argmax(axis=1)
+        newV = stage[np.arange(S), choice]
+        prev_gap = float(np.max(np.abs(newV - V))) if S else 0.0
+        V = newV
+        if prev_gap <= tol * (1 - gamma) or gamma == 0:
+            break
+    table = np.indices(game.team_actions).reshape(game.n_members, -1).T
+
+    def build(ch: NDArray[np.int64]) -> SignalPolicy:
+        acts = np.zeros((S, K, game.n_members), dtype=np.int64)
+        for s_ in range(S):
+            lv = 0
+            for j, cnt in enumerate(C[ch[s_]].tolist()):
+                for _ in range(cnt):
+                    acts[s_, lv] = table[j]
+                    lv += 1
+        return SignalPolicy.from_arrays([Fraction(1, K)] * K, acts, game.team_actions)
+
+    upper_f = float(np.dot(game.initial, V)) + gamma * prev_gap / (1 - gamma) + 1e-9
+    if game.exact is None:
+        pol = build(choice)
+        wc = worst_case_value(game, pol)
+        return BestSignalResult(K, pol, float(wc.value), np.asarray(wc.values), None, None,
+                                max(upper_f, float(wc.value)), False)
+    Cl = C.tolist()
+    for _ in range(100):
+        pol = build(choice)
+        wc = worst_case_value(game, pol, exact=True)
+        assert wc.exact_values is not None
+        W = wc.exact_values
+        Qx = exact_q_values(game, W)
+        improved = False
+        for s_ in range(S):
+            rows_ = [[Qx[s_, j, b] for b in range(game.adversary_actions)] for j in range(J)]
+            best_i, best_v = int(choice[s_]), W[s_] * K
+            for i, c in enumerate(Cl):
+                v = min(sum((cj * rows_[j][b] for j, cj in enumerate(c) if cj), Fraction(0))
+                        for b in range(game.adversary_actions))
+                if v > best_v:
+                    best_i, best_v = i, v
+            if best_i != int(choice[s_]) and best_v > W[s_] * K:
+                choice[s_] = best_i
+                improved = True
+        if not improved:
+            return BestSignalResult(K, pol, float(wc.value), np.asarray(wc.values), wc.exact, W,
+                                    float(wc.value), True)
+    raise SolverError("best_signal_value: exact improvement did not terminate")

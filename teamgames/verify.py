@@ -630,6 +630,7 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
     from .families import chain
     from .policy import JointPolicy
     from .signal import (
+        best_signal_value,
         chain_signal_policy,
         finite_signal_report,
         interval_signal_policy,
@@ -659,6 +660,10 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
         got = worst_case_value(game, chain_signal_policy(m, n, k, K), exact=True).exact
         checks.add(f"chain, K={K} levels: the floor(K/m)/K policy's exact value = closed form", got == best,
                    f"{_fstr(got)}")
+        if math.comb(K + game.n_joint - 1, game.n_joint - 1) <= 5000:
+            bs = best_signal_value(game, K)
+            checks.add(f"chain, K={K} levels: the best K-level value (exact enumeration and improvement "
+                       f"check) = closed form", bs.proven and bs.exact == best, f"{_fstr(bs.exact)}")
         rep = finite_signal_report(game, x_star, [float(v) for v in sym.chain_values(m, n, k, g0)], K)
         checks.add(f"chain, K={K}: rounding loss within the certified bound", rep.bound_holds,
                    f"loss {float(e_cor) - rep.value:.6g} <= {rep.loss_bound:.6g}")
@@ -701,6 +706,14 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
                        f"loss {rep.e_cor - rep.value:.6g} <= {rep.loss_bound:.6g}")
             reps[K] = rep
         rep = reps[3]
+        best_k: dict[int, float] = {}
+        for K in (1, 2, 3):
+            bs = best_signal_value(g, K)
+            checks.add(f"random game {i}, K={K}: rounding value <= best K-level value <= E_cor, and best >= "
+                       f"E_cor - loss bound", bs.proven and reps[K].value - 1e-12 <= bs.value <= rc.upper + 1e-9
+                       and bs.value >= rc.lower - reps[K].loss_bound - 1e-9,
+                       f"best {bs.value:.8g}, rounded {reps[K].value:.8g}, E_cor {rc.value:.8g}")
+            best_k[K] = bs.value
         pmr = pure_maxmin_value(g)
         ob, obx = observed_signal_value(g, sg.policy)
         checks.add(f"random game {i}: observed-signal value <= pure max-min value <= E_cor",
@@ -709,7 +722,8 @@ def _prop3_report(m: int, n: int, k: int, gamma: Fraction | None, checks: _Check
         rand.append({"game": g.name, "e_cor": rc.value, "levels": sg.policy.n_levels,
                      "k3_value": rep.value, "k3_loss_bound": rep.loss_bound, "pure_maxmin": pmr.value,
                      "observed_signal_value": ob,
-                     "finite": {K: {"value": r.value, "loss_bound": r.loss_bound} for K, r in reps.items()}})
+                     "finite": {K: {"rounded_value": r.value, "loss_bound": r.loss_bound,
+                                    "best_value": best_k.get(K)} for K, r in reps.items()}})
     ratio = sym.chain_ratio(m, n, k, g0)
     return {
         "game": f"chain-m{m}-n{n}-k{k}",
@@ -963,6 +977,12 @@ def claims_markdown() -> str:
         "nothing when K is a multiple of the LCM of x\\*'s denominators.",
         "- In the chain games the best K-level value is the chain value with agreement probability "
         "floor(K/m)/K: 0 for K < m (worse than decentralized play), E_cor when m divides K.",
+        "- In general the best K-level value is the fixed point of V -> max over count vectors c "
+        "(sum c = K) of min\\_b (1/K) sum\\_j c\\_j Q\\_V(s, j, b); `teamgames.signal.best_signal_value` "
+        "computes it for small games (enumeration, then an exact improvement check). It is "
+        "nondecreasing along multiples of K (duplicate every level), equals the pure max-min value for "
+        "K = 1, and rounding x\\* is not optimal in general (on random games it can lose more than the "
+        "best K-level policy, and its value is not monotone in K).",
         "- If the adversary also observes z, every level is a pure joint action it sees: the value "
         "collapses to the pure max-min value V(s) = max\\_j min\\_b Q\\_V(s, j, b), which is 0 in the "
         "chain games for m >= 2.",

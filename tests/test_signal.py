@@ -18,7 +18,9 @@ from teamgames.families import chain
 from teamgames.game import TeamGame
 from teamgames.policy import JointPolicy, SignalPolicy
 from teamgames.signal import (
+    best_signal_value,
     chain_signal_policy,
+    compositions,
     finite_signal_report,
     interval_signal_policy,
     observed_signal_value,
@@ -94,6 +96,8 @@ def test_best_k_level_value_by_brute_force(K: int) -> None:
             best = v if best is None or v > best else best
     closed = sym.chain_value(m, n, k, g, agreement=F(K // m, K))
     assert best == closed
+    found = best_signal_value(game, K)
+    assert found.proven and found.exact == best
     assert worst_case_value(game, chain_signal_policy(m, n, k, K), exact=True).exact == closed
 
 
@@ -174,3 +178,31 @@ def test_bad_input() -> None:
         round_to_levels(pol, 0)
     with pytest.raises(PolicyValidationError):
         interval_signal_policy([[F(1)]])
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_best_signal_value_sandwich_on_random_games(seed: int) -> None:
+    from teamgames.correlated import solve_correlated
+    from teamgames.exact import rationalize_policy_array
+
+    game = _random_rational_game(seed)
+    rc = solve_correlated(game)
+    x = JointPolicy.from_array(rationalize_policy_array(rc.team_policy.joint()), game.team_actions)
+    wx = worst_case_value(game, x, exact=True)
+    best = {K: best_signal_value(game, K) for K in (1, 2, 4)}
+    assert all(b.proven for b in best.values())
+    # duplicating every level turns a K-level policy into a 2K-level one
+    assert best[1].exact <= best[2].exact <= best[4].exact
+    for K, b in best.items():
+        rep = finite_signal_report(game, x, wx.values, K, e_cor=wx.value)
+        assert rep.value <= b.value + 1e-12 and b.value <= rc.upper + 1e-9
+    # one level: the pure max-min value
+    assert best[1].exact == pure_maxmin_value(game).exact
+    # the float path finds the same value without the exact proof
+    fb = best_signal_value(game.replace(discount=float(game.discount)), 2)
+    assert not fb.proven and math.isclose(fb.value, float(best[2].exact), rel_tol=1e-9)
+
+
+def test_compositions_count() -> None:
+    c = compositions(4, 3)
+    assert c.shape == (math.comb(6, 2), 3) and (c.sum(axis=1) == 4).all() and len({tuple(r) for r in c.tolist()}) == len(c)
