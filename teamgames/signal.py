@@ -450,7 +450,7 @@ def compositions(total: int, parts: int) -> NDArray[np.int64]:
     """All vectors of ``parts`` nonnegative integers summing to ``total``, shape ``(N, parts)``.
 
     >>> compositions(2, 2).tolist()
-    [[2, 0], [1, 1], [0, 2]]
+    [[0, 2], [1, 1], [2, 0]]
     """
     rows = []
     for bars in itertools.combinations(range(total + parts - 1), parts - 1):
