@@ -130,3 +130,12 @@ def test_docs_build_without_warnings(tmp_path):
     assert "teamgames sweep" in cli and "--scheduler" in cli  # generated from the parser
     api = (html / "reference" / "api.html").read_text(encoding="utf-8")
     assert "run_sweep" in api and "ratio_vs_gamma" in api  # generated from the docstrings
+
+
+def test_session_parser_and_checker_catch_a_wrong_output():
+    text = "intro\n\n```console\n$ teamgames --version\nteamgames 0.0.0\n$ teamgames plot --help\n```\n"
+    (cmd1, out1), (cmd2, out2) = _sessions(text)
+    assert (cmd1, out1, cmd2, out2) == ("teamgames --version", "teamgames 0.0.0", "teamgames plot --help", "")
+    code, out, _ = _run_cli(["--version"])
+    assert code == 0 and not _CHECKER.check_output(out1 + "\n", out, _FLAGS)  # the real version differs
+    assert _CHECKER.check_output("teamgames ...\n", out, _FLAGS)
