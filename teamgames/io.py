@@ -445,9 +445,11 @@ def game_from_json(obj: Any) -> TeamGame:
     ResourceLimitError
         If the declared sizes are too large to hold in memory.
     """
+    if type(obj) is not dict:
+        raise FormatError(f"game: expected a JSON object, got {_json_type(obj)}")
+    _check_format(obj, GAME_FORMAT)  # first: a file of another format is named as such
     _check_keys(obj, required=_GAME_REQUIRED, optional=_GAME_OPTIONAL, what="teamgames.game/1 object",
                 prefix="")
-    _check_format(obj, GAME_FORMAT)
     name = obj.get("name", "game")
     if type(name) is not str:
         raise FormatError(f"name: expected a string, got {_json_type(name)}")

@@ -200,6 +200,12 @@ def _prop1_obj() -> dict:
     return io.game_to_json(tg.prop1(2, 2, "1/2"))
 
 
+def test_a_policy_file_read_as_a_game_is_named_by_its_format():
+    obj = io.policy_to_json(tg.uniform_product_policy(tg.prop1(2, 2)))
+    with pytest.raises(FormatError, match="^format: 'teamgames.policy/1' is not 'teamgames.game/1'"):
+        io.game_from_json(obj)
+
+
 def test_sizes_are_checked_before_the_arrays():
     obj = _prop1_obj()
     obj["team_actions"] = [1000, 1000, 1000]
