@@ -308,6 +308,7 @@ def claim_regions(assessments: Sequence[Any], *, ax: Axes | None = None, title: 
             return None
         shown.add(label)
         return label
+    bound: Any
     for i, a in enumerate(items):
         status, bound = a["status"], a.get("gamma_bound")
         if status == "holds":

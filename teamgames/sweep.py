@@ -374,7 +374,7 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> Swe
         if t.task_id in seen:
             raise FormatError(f"{where}: task {t.task_id!r} appears twice")
         seen.add(t.task_id)
-    return SweepConfig(name, solvers, float(tol), base["time_limit"], tuple(tasks))
+    return SweepConfig(name, solvers, float(tol), base["time_limit"], tuple(tasks))  # type: ignore[arg-type]
 
 
 def load_sweep_config(path: str | os.PathLike[str]) -> SweepConfig:

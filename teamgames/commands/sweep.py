@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     config = load_sweep_config(args.config)
     output = Path(args.output) if args.output else Path(args.config).with_suffix(".csv")
     if args.dry_run:
-        done = set()
+        done: set[str] = set()
         if output.exists():
             done, _ = _open_output(output)
         pending = [t.task_id for t in config.tasks if t.task_id not in done]

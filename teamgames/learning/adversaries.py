@@ -65,7 +65,7 @@ class Adversary(Protocol):
 def _sample_rows(probs: NDArray[np.float64], rows: NDArray[np.int64], rng: np.random.Generator
                  ) -> NDArray[np.int64]:
     cdf = np.cumsum(probs[rows], axis=1)
-    u = rng.random(rows.shape[0])[:, None] * cdf[:, -1:]
+    u = np.asarray(rng.random(rows.shape[0]))[:, None] * cdf[:, -1:]
     return np.minimum((u >= cdf).sum(axis=1), probs.shape[1] - 1)
 
 
@@ -129,7 +129,7 @@ class UniformAdversary:
 
     def act(self, states: NDArray[np.int64], rng: np.random.Generator, *, explore: float = 0.0
             ) -> NDArray[np.int64]:
-        return rng.integers(0, self.B, size=states.shape[0])
+        return np.asarray(rng.integers(0, self.B, size=states.shape[0]), dtype=np.int64)
 
     def observe(self, states: NDArray[np.int64], actions: NDArray[np.int64],
                 rewards: NDArray[np.float64], next_states: NDArray[np.int64],
