@@ -26,8 +26,13 @@ Two outer methods:
 * ``method="strategy"`` (default): Hoffman & Karp's (1966) strategy iteration.  Solve the stage LPs at
   the current ``V`` to get the team's greedy stage policy ``x``, then *evaluate* ``x`` exactly -- its
   worst-case value is the adversary's best-response MDP, solved by policy iteration
-  (:mod:`teamgames.evaluate`) -- and repeat.  The values increase monotonically and converge like
-  Newton's method: a handful of outer iterations.
+  (:mod:`teamgames.evaluate`) -- and repeat.  The values increase monotonically.  When the stage
+  equilibria are mixed, Hoffman-Karp converges only linearly (the adversary's best response to a
+  fixed ``x`` is pure, a kink of the operator), so by default (``accelerate=True``) it is preceded
+  by safeguarded Newton steps: the Newton step for ``T V = V`` is the value of the *pair* of stage
+  strategies ``(x, y)`` (Pollatschek & Avi-Itzhak 1969), accepted only when it halves the best
+  Bellman residual seen so far, otherwise replaced by a Hoffman-Karp step.  Near the solution the
+  residual then falls quadratically (e.g. 3e-2, 3e-3, 4e-5, 1e-10, 1e-14 on a 10,000-state game).
 
 Certificates (per state, reported at the initial distribution as ``lower``/``upper``):
 
@@ -56,6 +61,8 @@ References
 L. S. Shapley, "Stochastic games", PNAS 39 (1953) 1095-1100.
 A. J. Hoffman and R. M. Karp, "On nonterminating stochastic games", Management Science 12 (1966)
 359-370.
+M. A. Pollatschek and B. Avi-Itzhak, "Algorithms for stochastic games with geometrical
+interpretation", Management Science 15 (1969) 399-415.
 A. W. Tucker, condensed simplex tableaux; see e.g. J. D. Williams, *The Compleat Strategyst* (1954).
 """
 
