@@ -36,6 +36,7 @@ import errno
 import json
 import math
 import os
+import re
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -94,8 +95,17 @@ _POLICY_OPTIONAL = ("name",)
 
 
 # ---------------------------------------------------------------------------- JSON reading
+class _BadToken(Exception):
+    """Raised by the decoder hooks: a literal the strict reader refuses (located afterwards)."""
+
+    def __init__(self, token: str, reason: str) -> None:
+        super().__init__(reason)
+        self.token = token
+        self.reason = reason
+
+
 def _refuse_constant(name: str) -> Any:
-    raise FormatError(f"{name} is not a JSON number (NaN and Infinity are refused)")
+    raise _BadToken(name, f"{name} is not a JSON number (NaN and Infinity are refused)")
 
 
 def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -110,7 +120,7 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 def _parse_int(text: str) -> int:
     digits = len(text.lstrip("-"))
     if digits > MAX_INT_DIGITS:
-        raise FormatError(f"an integer with {digits} digits is longer than {MAX_INT_DIGITS} digits")
+        raise _BadToken(text, f"an integer with {digits} digits is longer than {MAX_INT_DIGITS} digits")
     return int(text)
 
 
@@ -118,8 +128,22 @@ def _parse_float(text: str) -> float:
     value = float(text)
     if not math.isfinite(value):
         shown = text if len(text) <= 30 else text[:27] + "..."
-        raise FormatError(f"the number {shown} is out of the range of a float")
+        raise _BadToken(text, f"the number {shown} is out of the range of a float")
     return value
+
+
+#: A JSON string (skipped) or a bare token outside strings.
+_TOKEN_RE = re.compile(r'"(?:[^"\\]|\\.)*"|([^\s"\[\]{},:]+)')
+
+
+def _locate(text: str, token: str) -> str:
+    """``"line L column C"`` of the first occurrence of ``token`` outside strings, or ``""``."""
+    for m in _TOKEN_RE.finditer(text):
+        if m.group(1) is not None and m.group(1) == token:
+            pos = m.start(1)
+            line = text.count("\n", 0, pos) + 1
+            return f"line {line} column {pos - (text.rfind(chr(10), 0, pos) + 1) + 1}: "
+    return ""
 
 
 def loads_json(text: str, *, what: str = "JSON") -> Any:
@@ -160,6 +184,8 @@ def loads_json(text: str, *, what: str = "JSON") -> Any:
     except json.JSONDecodeError as exc:
         raise FormatError(f"{what}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
                           ) from None
+    except _BadToken as exc:
+        raise FormatError(f"{what}: {_locate(text, exc.token)}{exc.reason}") from None
     except FormatError as exc:
         raise FormatError(f"{what}: {exc}") from None
     except RecursionError:

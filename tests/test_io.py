@@ -273,6 +273,14 @@ def test_malformed_json_is_refused(tmp_path, text, fragment):
     assert "\n" not in str(info.value)
 
 
+def test_refused_literals_are_located():
+    text = '{\n  "name": "NaN",\n  "reward": [1,   NaN]\n}'
+    with pytest.raises(FormatError, match="line 3 column 19: NaN is not a JSON number"):
+        io.loads_json(text)
+    with pytest.raises(FormatError, match="line 1 column 9: the number 1e400"):
+        io.loads_json('["1e400", 1e400]')
+
+
 def test_non_utf8_file_is_refused(tmp_path):
     path = tmp_path / "bin.json"
     path.write_bytes(b'{"a": "\xff\xfe"}')
