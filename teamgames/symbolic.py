@@ -322,49 +322,83 @@ def _sympy() -> Any:
     return sympy
 
 
+def _integer_root(x: int, q: int) -> int | None:
+    """The integer ``r`` with ``r**q == x``, or None."""
+    r = round(x ** (1.0 / q))
+    for cand in (r - 1, r, r + 1):
+        if cand >= 0 and cand**q == x:
+            return cand
+    return None
+
+
+def _power(m: int, e: Fraction) -> tuple[Fraction | None, str, float]:
+    """``m^e`` for a rational exponent: (exact value or None if irrational, text, float)."""
+    if e.denominator == 1:
+        v = Fraction(m) ** int(e)
+        return v, _frac_str(v), float(v)
+    root = _integer_root(m, e.denominator)
+    if root is not None:
+        v = Fraction(root) ** e.numerator
+        return v, _frac_str(v), float(v)
+    if e == Fraction(1, 2):
+        text = f"sqrt({m})"
+    else:
+        text = f"{m}**({e.numerator}/{e.denominator})"
+    return None, text, float(m) ** float(e)
+
+
+def _frac_str(x: Fraction) -> str:
+    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+
+
 def strict_gap_threshold(m: int, n: int, k: int) -> Threshold:
     """The exact set of discounts where the chain's ratio beats the normal-form factor ``m^{n-2}``.
 
     ``R^k > m^{n-2}`` iff ``0 < gamma < gamma*_k = (m^{n-1} - c m) / (m^{n-1} - c m + c - 1)`` with
-    ``c = m^{(n-2)/k}``; empty when ``m = 1``, ``n = 2`` or ``k = 1``.
+    ``c = m^{(n-2)/k}``; empty when ``m = 1``, ``n = 2`` or ``k = 1`` (:func:`prove_threshold`).
+    Computed in exact integer arithmetic (``gamma*`` is rational iff ``c`` is an integer).
 
     >>> strict_gap_threshold(2, 3, 2).condition
-    '0 < gamma < (8 - 2*sqrt(2))/7'
+    '0 < gamma < (4 - 2*sqrt(2))/(3 - 2*sqrt(2) + sqrt(2))'
+    >>> strict_gap_threshold(2, 4, 2).expression
+    '4/5'
     >>> strict_gap_threshold(2, 2, 3).empty
     True
     """
     _check_params(m, n, k)
     if m == 1 or n == 2 or k == 1:
         return Threshold(None, None, None)
-    sp = _sympy()
-    c = sp.Integer(m) ** sp.Rational(n - 2, k)
-    a = sp.Integer(m) ** (n - 1)
-    expr = sp.nsimplify((a - c * m) / (a - c * m + c - 1)) if c.is_Rational else (a - c * m) / (a - c * m + c - 1)
-    expr = sp.radsimp(expr) if not expr.is_Rational else expr
-    text = _sym_str(expr)
-    return Threshold(f"0 < gamma < {text}", text, float(sp.N(expr, 30)))
+    a = m ** (n - 1)
+    cv, ct, cf = _power(m, Fraction(n - 2, k))
+    if cv is not None:
+        star = (a - cv * m) / (a - cv * m + cv - 1)
+        text = _frac_str(star)
+        sup = float(star)
+    else:
+        text = f"({a} - {m}*{ct})/({a - 1} - {m}*{ct} + {ct})"
+        sup = (a - cf * m) / (a - cf * m + cf - 1)
+    return Threshold(f"0 < gamma < {text}", text, sup)
 
 
 def paper_bound_threshold(m: int, n: int, k: int) -> Threshold:
     """Where the paper's own bound proves the strict gap: ``(m^{n-2}(1-gamma))^k > m^{n-2}``.
 
     Iff ``gamma < 1 - m^{-(n-2)(k-1)/k}``; empty when ``m = 1``, ``n = 2`` or ``k = 1``.
+
+    >>> paper_bound_threshold(2, 3, 2).condition
+    '0 <= gamma < 1 - 1/sqrt(2)'
     """
     _check_params(m, n, k)
     if m == 1 or n == 2 or k == 1:
         return Threshold(None, None, None)
-    sp = _sympy()
-    expr = 1 - sp.Integer(m) ** sp.Rational(-(n - 2) * (k - 1), k)
-    text = _sym_str(expr)
-    cond = f"0 <= gamma < {text}"
-    return Threshold(cond, text, float(sp.N(expr, 30)))
-
-
-def _sym_str(expr: Any) -> str:
-    if getattr(expr, "is_Rational", False):
-        r = Fraction(int(expr.p), int(expr.q))
-        return str(r.numerator) if r.denominator == 1 else f"{r.numerator}/{r.denominator}"
-    return str(expr)
+    cv, ct, cf = _power(m, Fraction((n - 2) * (k - 1), k))
+    if cv is not None:
+        text = _frac_str(1 - 1 / cv)
+        sup = float(1 - 1 / cv)
+    else:
+        text = f"1 - 1/{ct}"
+        sup = 1 - 1 / cf
+    return Threshold(f"0 <= gamma < {text}", text, sup)
 
 
 def specialized_threshold_check(m: int, n: int, k: int, *, digits: int = 12) -> ProofStep:
@@ -731,13 +765,16 @@ _GENERAL: dict[str, Callable[[], Proof]] = {
 
 
 def _cache_key() -> str:
-    import sympy
+    from importlib.metadata import PackageNotFoundError, version
 
     from . import __version__
 
+    try:
+        sympy_version = version("sympy")
+    except PackageNotFoundError:  # pragma: no cover - sympy is a declared dependency
+        sympy_version = "unknown"
     src = Path(__file__).read_bytes()
-    h = hashlib.sha256(src + sympy.__version__.encode() + __version__.encode()).hexdigest()[:16]
-    return h
+    return hashlib.sha256(src + sympy_version.encode() + __version__.encode()).hexdigest()[:16]
 
 
 def _cache_dir() -> Path | None:
