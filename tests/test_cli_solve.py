@@ -200,3 +200,21 @@ def test_help_is_fast():
                           text=True, timeout=60)
     assert proc.returncode == 0 and "solve" in proc.stdout
     assert time.perf_counter() - t0 < 5  # the benchmark holds the 1 s floor; this guards regressions
+
+
+def test_both_with_the_real_decentralized_solver_keeps_stdout_pure_json():
+    # native solvers may print banners to fd 1; with --format json stdout must be the object only
+    proc = subprocess.run([sys.executable, "-m", "teamgames.cli", "solve", "--family", "chain",
+                           "--m", "2", "--n", "3", "--k", "2", "--gamma", "9/10", "--equilibrium",
+                           "both", "--exact", "--format", "json", "--no-policy"],
+                          capture_output=True, text=True, timeout=300)
+    if proc.returncode == 2 and "not supported" in proc.stderr:
+        pytest.skip("the decentralized solver has no exact mode in this checkout")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    cor, dec, ratio = data["correlated"], data["decentralized"], data["ratio"]
+    assert cor["exact"] == "90/121"
+    assert dec["lower"] <= cor["lower"] + 1e-12          # E_dec <= E_cor
+    assert ratio["lower"] <= ratio["upper"]
+    if dec["exact"] is not None:
+        assert ratio["exact"] == str(Fraction(cor["exact"]) / Fraction(dec["exact"]))
