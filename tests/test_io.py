@@ -277,7 +277,7 @@ def test_refused_literals_are_located():
     text = '{\n  "name": "NaN",\n  "reward": [1,   NaN]\n}'
     with pytest.raises(FormatError, match="line 3 column 19: NaN is not a JSON number"):
         io.loads_json(text)
-    with pytest.raises(FormatError, match="line 1 column 9: the number 1e400"):
+    with pytest.raises(FormatError, match="line 1 column 11: the number 1e400"):
         io.loads_json('["1e400", 1e400]')
 
 
