@@ -80,6 +80,7 @@ def greedy_joint(Q: list[NDArray[np.float64]], team_actions: tuple[int, ...]) ->
 def greedy_signal_policy(Q: list[NDArray[np.float64]], team_actions: tuple[int, ...]) -> SignalPolicy:
     """The members' greedy policies ``mu_i(s, z) = argmax_a Q_i(s, z, a)`` as a SignalPolicy.
 
+    ``Q`` holds one table ``(S, K, m_i)`` per member (with the MI term: ``Q_i + lambda_t b_i``).
     Level probabilities are ``1 / K`` each.
     """
     K = Q[0].shape[1]
@@ -242,8 +243,16 @@ def train_q(
     s = sim.initial_states(E, g_env)
     t0 = time.perf_counter()
 
+    lam = mi_scale
+
+    def prefs() -> list[NDArray[np.float64]]:
+        # the members' decision rule argmax_a [Q_i + lambda_t b_i]; plain Q without the MI term
+        if not use_mi:
+            return Q
+        return [Q[i] + lam * _bonus_table(post[i]) for i in range(T)]
+
     def record(batch: int) -> None:
-        pol = greedy_signal_policy(Q, t_actions)
+        pol = greedy_signal_policy(prefs(), t_actions)
         curve_steps.append(batch * E)
         curve_values.append(worst_case_value(game, pol).value)
 
@@ -251,7 +260,7 @@ def train_q(
         if t in eval_at:
             record(t)
         if t % max(1, int(refresh)) == 0:
-            adv.refresh(greedy_joint(Q, t_actions))
+            adv.refresh(greedy_joint(prefs(), t_actions))
         eps = _schedule(epsilon[0], epsilon[1], t / n_batches, decay)
         lam = mi_scale * eps / epsilon[0] if epsilon[0] > 0 else mi_scale
         z = sig.draw(E)
@@ -300,8 +309,10 @@ def train_q(
         if progress is not None:
             progress((t + 1) * E, n_batches * E)
     seconds = time.perf_counter() - t0
-    pol = greedy_signal_policy(Q, t_actions)
+    final_prefs = prefs()
+    pol = greedy_signal_policy(final_prefs, t_actions)
     value = worst_case_value(game, pol).value
+    worst_actions = np.stack([np.argmin(p, axis=2) for p in final_prefs], axis=2)
     curve_steps.append(n_batches * E)
     curve_values.append(value)
     settings: dict[str, Any] = {
@@ -315,4 +326,4 @@ def train_q(
         learner="q-mi" if mi > 0 else "q", adversary=adv_name, game_name=game.name, policy=pol,
         value=value, curve_steps=np.asarray(curve_steps, dtype=np.int64),
         curve_values=np.asarray(curve_values), steps=n_batches * E, seconds=seconds, seed=seed,
-        settings=settings)
+        settings=settings, worst_actions=worst_actions)

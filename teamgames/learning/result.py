@@ -43,6 +43,9 @@ class LearningResult:
         The run's seed.
     settings
         Every option of the run (JSON-ready).
+    worst_actions
+        Greedy learners only: ``(S, K, T)``, every member's argmin-Q action per state and level --
+        the action it plays when it errs under the paper's Eq. 2.
     """
 
     learner: str
@@ -59,6 +62,7 @@ class LearningResult:
     e_cor: float | None = None
     e_dec: float | None = None
     e_dec_upper: float | None = None
+    worst_actions: NDArray[np.int64] | None = field(default=None, repr=False)
 
     def fraction_of(self, target: float | None) -> float | None:
         """``value / target`` (None without a positive target)."""
