@@ -657,7 +657,25 @@ def _write_text(path: str | os.PathLike[str], text: str) -> None:
 
 
 def save_game(game: TeamGame, path: str | os.PathLike[str], *, transition_form: str = "auto") -> None:
-    """Write a game to a ``teamgames.game/1`` file (see :func:`game_to_json`)."""
+    """Write a game to a ``teamgames.game/1`` file, atomically.
+
+    Parameters
+    ----------
+    game
+        The game.
+    path
+        The file to write (replaced if it exists; its directory must exist).
+    transition_form
+        ``"auto"``, ``"dense"`` or ``"sparse"`` (see :func:`game_to_json`).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, teamgames as tg
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "chain.json"
+    >>> save_game(tg.chain(2, 3, 2, "9/10"), path)
+    >>> load_game(path).exact.discount
+    Fraction(9, 10)
+    """
     _write_text(path, dumps_game(game_to_json(game, transition_form=transition_form)))
 
 
@@ -890,7 +908,26 @@ def policy_to_json(policy: TeamPolicy, game: TeamGame | None = None) -> dict[str
 
 
 def save_policy(policy: TeamPolicy, path: str | os.PathLike[str], game: TeamGame | None = None) -> None:
-    """Write a team policy to a ``teamgames.policy/1`` file (see :func:`policy_to_json`)."""
+    """Write a team policy to a ``teamgames.policy/1`` file, atomically.
+
+    Parameters
+    ----------
+    policy
+        A joint, product or signal policy.
+    path
+        The file to write.
+    game
+        The policy's game: names the states (see :func:`policy_to_json`).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, teamgames as tg
+    >>> g = tg.prop1(2, 3, "1/2")
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "uniform.json"
+    >>> save_policy(tg.uniform_product_policy(g), path, g)
+    >>> load_policy(path, g).joint(exact=True)[0].tolist()
+    [Fraction(1, 4), Fraction(1, 4), Fraction(1, 4), Fraction(1, 4)]
+    """
     _write_text(path, dumps_game(policy_to_json(policy, game)))
 
 
