@@ -126,7 +126,7 @@ class SweepReport:
     seconds
         Wall time of this call.
     backend
-        ``"serial"``, ``"processes"`` or ``"dask"``.
+        ``"serial"``, ``"processes"`` or ``"dask"`` (``"none"`` when every task was already done).
     """
 
     output: Path
@@ -711,7 +711,9 @@ def run_sweep(
     pending = [t for t in task_list if t.task_id not in done]
     skipped = len(task_list) - len(pending)
     fn = functools.partial(_execute, task_function)
-    if scheduler is not None:
+    if not pending:
+        backend, results = "none", _serial(fn, pending)
+    elif scheduler is not None:
         backend, results = "dask", _dask(fn, pending, scheduler)
     elif n_jobs == 1 or len(pending) <= 1:
         backend, results = "serial", _serial(fn, pending)

@@ -274,7 +274,7 @@ def test_sweep_command_runs_a_config_and_resumes(tmp_path, capsys, monkeypatch):
     assert main(["sweep", str(cfg), "-j", "1", "--dry-run"]) == 0
     assert "0 of 3 tasks to run" in capsys.readouterr().out
     assert main(["sweep", str(cfg), "-j", "1"]) == 0
-    assert "0 tasks run (serial), 3 already done" in capsys.readouterr().out
+    assert "0 tasks run (none), 3 already done" in capsys.readouterr().out
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"random": [{"states": 0}]}))
     assert main(["sweep", str(bad)]) == 2
