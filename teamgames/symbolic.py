@@ -428,8 +428,18 @@ def specialized_threshold_check(m: int, n: int, k: int, *, digits: int = 12) -> 
 
 # ============================================================================ symbolic machinery
 def _is_zero(expr: Any) -> bool:
+    """Whether ``expr`` is identically zero: ``cancel`` decides rational functions, ``simplify`` the rest."""
     sp = _sympy()
-    return bool(sp.simplify(sp.together(expr)) == 0)
+    e = sp.together(expr)
+    if sp.cancel(e) == 0:
+        return True
+    return bool(sp.simplify(e) == 0)
+
+
+def _canon(expr: Any) -> Any:
+    """A canonical form of a rational expression (numerator and denominator cancelled)."""
+    sp = _sympy()
+    return sp.cancel(sp.together(expr))
 
 
 def nonnegativity_certificate(expr: Any, substitution: dict[Any, Any], variables: list[Any]) -> tuple[bool, str]:
@@ -488,20 +498,20 @@ def prove_chain_bellman() -> Proof:
     # S_k: V = gamma V + (1 - gamma V) a   (agreement pays 1 and ends; otherwise stay)
     steps.append(ProofStep(
         "V_k = a/(1-(1-a)gamma) solves V = (1-a) gamma V + a * 1 (last state)", "sympy-identity",
-        f"{sp.simplify((1 - a) * g * vk + a - vk)} == 0", _is_zero((1 - a) * g * vk + a - vk)))
+        f"{_canon((1 - a) * g * vk + a - vk)} == 0", _is_zero((1 - a) * g * vk + a - vk)))
     # S_i: V = (1-a) gamma V + a gamma W
     vi = c * W
     steps.append(ProofStep(
         "V_i = gamma a V_{i+1}/(1-(1-a)gamma) solves V_i = (1-a) gamma V_i + a gamma V_{i+1}",
-        "sympy-identity", f"{sp.simplify((1 - a) * g * vi + a * g * W - vi)} == 0",
+        "sympy-identity", f"{_canon((1 - a) * g * vi + a * g * W - vi)} == 0",
         _is_zero((1 - a) * g * vi + a * g * W - vi)))
     # by induction V_1 = c^{k-1} V_k
     k = sp.Symbol("k", positive=True, integer=True)
     closed = g ** (k - 1) * a**k / den**k
     steps.append(ProofStep(
         "hence V(S_1) = c^(k-1) V_k = gamma^(k-1) a^k / (1-(1-a)gamma)^k (product of k-1 equal factors)",
-        "sympy-identity", "c**(k-1) * V_k - gamma**(k-1) a**k/(1-(1-a)gamma)**k == 0",
-        _is_zero(sp.powsimp(c ** (k - 1) * vk - closed, force=True))))
+        "sympy-identity", "c**(k-1) * V_k / (gamma**(k-1) a**k/(1-(1-a)gamma)**k) == 1 (k a positive integer)",
+        sp.powsimp(sp.expand_power_base(c ** (k - 1) * vk / closed, force=True), force=True) == 1))
     # monotonicity facts used by the optimality proof: 0 <= c <= 1 and gamma V_k <= 1
     ok1, d1 = nonnegativity_certificate(1 - c, {a: 1 / (1 + z["e"]), g: z["h"] / (1 + z["h"])},
                                         [z["e"], z["h"]])
@@ -587,7 +597,7 @@ def prove_ratio() -> Proof:
         "per-state factor: (p/q) (1-(1-q)gamma)/(1-(1-p)gamma) = (m^(n-1)(1-gamma)+gamma)/(m(1-gamma)+gamma) "
         "= R with p = 1/m, q = m^-(n-1) (u = m^(n-2), m u = m^(n-1)); the gamma^(k-1) factors cancel, "
         "so E_cor/E_dec = R^k for gamma > 0",
-        "sympy-identity", f"{sp.simplify(per_state - R)} == 0", _is_zero(per_state - R)))
+        "sympy-identity", f"{_canon(per_state - R)} == 0", _is_zero(per_state - R)))
     for label, expr in (("R >= m^(n-2) (1-gamma)  [the paper's step]", R - u * (1 - g)),
                         ("R <= m^(n-2)", u - R),
                         ("R >= 1", R - 1),
@@ -599,7 +609,7 @@ def prove_ratio() -> Proof:
     ok, d = nonnegativity_certificate(-dR, dom, dv)
     steps.append(ProofStep("R is nonincreasing in gamma (dR/dgamma = m(1-u)/den^2 <= 0)",
                            "nonnegative-certificate", f"-dR/dgamma = {d}", ok))
-    r0 = sp.simplify(R.subs(g, 0) - u)
+    r0 = _canon(R.subs(g, 0) - u)
     r1 = sp.limit(R, g, 1)
     steps.append(ProofStep("R(0) = m^(n-2) and R -> 1 as gamma -> 1", "sympy-limit",
                            f"R(0) - u = {r0}; lim_(gamma->1) R = {r1}", bool(r0 == 0 and r1 == 1)))
@@ -623,7 +633,7 @@ def prove_threshold() -> Proof:
     steps = [ProofStep(
         "R^k > m^(n-2)  <=>  R > c = m^((n-2)/k)  <=>  N(gamma) = (A - c m) - gamma (A - c m + c - 1) > 0 "
         "(A = m^(n-1); the denominator m(1-gamma)+gamma is positive)",
-        "sympy-identity", f"numerator(R - c) - N(gamma) = {sp.simplify(num - lin)}", _is_zero(num - lin))]
+        "sympy-identity", f"numerator(R - c) - N(gamma) = {_canon(num - lin)}", _is_zero(num - lin))]
     sol = sp.solve(sp.Eq(lin, 0), g)
     star = (A - c * m) / (A - c * m + c - 1)
     steps.append(ProofStep("N is linear in gamma with root gamma* = (A - c m)/(A - c m + c - 1)",
@@ -640,7 +650,7 @@ def prove_threshold() -> Proof:
     steps.append(ProofStep(
         "the paper's bound (u(1-gamma))^k (u = m^(n-2)) is decreasing in gamma and equals u at "
         "gamma = 1 - u^(-(k-1)/k): it exceeds m^(n-2) iff gamma < 1 - m^(-(n-2)(k-1)/k)",
-        "sympy-identity", f"(u * u^(-(k-1)/k))^k - u = {sp.simplify(sp.powsimp(at_root, force=True))}",
+        "sympy-identity", f"(u * u^(-(k-1)/k))^k - u = {_canon(sp.powsimp(at_root, force=True))}",
         _is_zero(sp.powsimp(at_root, force=True))))
     return Proof("threshold", "E_cor/E_dec = R^k > m^(n-2) exactly for 0 < gamma < gamma*_k = "
                  "(m^(n-1) - c m)/(m^(n-1) - c m + c - 1), c = m^((n-2)/k), when m >= 2, n >= 3, k >= 2; "
@@ -663,7 +673,7 @@ def prove_paper_formulas() -> Proof:
     steps.append(ProofStep("A.2: E_cor = gamma k / (m (1-(1-1/m)gamma)) equals gamma p^2/(1-(1-p)gamma)^2",
                            "sympy-identity", "E_cor(paper) - E_cor == 0", _is_zero(paper_cor - true_cor)))
     paper_dec = (1 / dq) * (g * q / (m * u))
-    diff = sp.factor(sp.simplify(paper_dec / true_dec))
+    diff = sp.factor(_canon(paper_dec / true_dec))
     steps.append(ProofStep(
         "A.2: the displayed E_dec = gamma q^2/(1-(1-q)gamma) (q = m^-(n-1)) is NOT the value: "
         "E_dec(paper)/E_dec = 1-(1-q)gamma != 1 for gamma > 0, q < 1 (the inner 1/(1-(1-q)gamma) of "
@@ -709,7 +719,7 @@ def prove_pou() -> Proof:
     steps.append(ProofStep("tight: the agreement game (payoff 1 iff all n agents agree) has v_cor = 1/m, "
                            "v_dec = m^-(n-1) (chain-optimality with gamma = 0), ratio exactly m^(n-2)",
                            "sympy-identity", "v_cor/v_dec - u == 0", _is_zero(vc / vd - u)))
-    gap = sp.factor(sp.simplify((vc - cc) - u * (vd - cc)))
+    gap = sp.factor(_canon((vc - cc) - u * (vd - cc)))
     steps.append(ProofStep(
         "fails with negative payoffs: shifting the agreement game by -c (c > 0) shifts both values by -c, "
         "and v_cor - m^(n-2) v_dec = c (m^(n-2) - 1) > 0 for m >= 2, n >= 3; e.g. m = 2, n = 3, c = 1/8: "
