@@ -223,6 +223,47 @@ class MistakeModel:
             raise PolicyValidationError(
                 f"mistake member: {self.member} is not in 0..{n_members - 1}")
 
+    def joint(self, actions: NDArray[np.int64], worst: NDArray[np.int64],
+              team_actions: tuple[int, ...]) -> NDArray[np.float64]:
+        """``(S, J)``: the team's joint play when deterministic members err by this model.
+
+        Parameters
+        ----------
+        actions, worst
+            ``(S, K, T)``: every member's greedy and argmin-Q action per state and signal level
+            (levels uniform).
+        team_actions
+            The members' action counts.
+
+        Each level ``k`` is played as ``actions[s, k]`` with probability ``1 - rate``; with
+        probability ``rate`` the mistaken member ``i`` (fixed, or uniform) plays ``worst[s, k, i]``
+        (``kind="worst"``) or a uniform action (``kind="random"``) instead.
+        """
+        S, K, T = actions.shape
+        self.check_fits(T)
+        J = int(np.prod(team_actions))
+        out = np.zeros((S, J))
+        rows = np.repeat(np.arange(S), K)
+
+        def add(acts: NDArray[np.int64], weight: float) -> None:
+            flat = np.ravel_multi_index(tuple(acts[:, :, i] for i in range(T)), team_actions)
+            np.add.at(out, (rows, flat.reshape(-1)), weight / K)
+
+        add(actions, 1.0 - self.rate)
+        for i, p_i in enumerate(self.member_probs(T)):
+            if p_i == 0 or self.rate == 0:
+                continue
+            if self.kind == "worst":
+                alt = actions.copy()
+                alt[:, :, i] = worst[:, :, i]
+                add(alt, self.rate * p_i)
+            else:
+                for a in range(team_actions[i]):
+                    alt = actions.copy()
+                    alt[:, :, i] = a
+                    add(alt, self.rate * p_i / team_actions[i])
+        return out
+
     def member_probs(self, n_members: int) -> NDArray[np.float64]:
         """``(T,)``: the probability that each member is the one who errs (if anyone does)."""
         if self.member is None:

@@ -260,7 +260,14 @@ def train_q(
         if t in eval_at:
             record(t)
         if t % max(1, int(refresh)) == 0:
-            adv.refresh(greedy_joint(prefs(), t_actions))
+            p_now = prefs()
+            if mistakes is not None and mistakes.rate > 0:
+                # the adversary answers the team's actual play, mistakes included
+                acts = np.stack([np.argmax(p, axis=2) for p in p_now], axis=2)
+                wrst = np.stack([np.argmin(p, axis=2) for p in p_now], axis=2)
+                adv.refresh(mistakes.joint(acts, wrst, t_actions))
+            else:
+                adv.refresh(greedy_joint(p_now, t_actions))
         eps = _schedule(epsilon[0], epsilon[1], t / n_batches, decay)
         lam = mi_scale * eps / epsilon[0] if epsilon[0] > 0 else mi_scale
         z = sig.draw(E)
