@@ -78,6 +78,18 @@ def _legend(ax: Axes) -> None:
     ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
 
 
+def _plain_log_ticks(ax: Axes, axis: str = "y") -> None:
+    """Tick labels like ``2``, ``0.5`` instead of ``2 x 10^0`` on a logarithmic axis."""
+    from matplotlib.ticker import FuncFormatter
+
+    fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
+    target = ax.yaxis if axis == "y" else ax.xaxis
+    lo, hi = ax.get_ylim() if axis == "y" else ax.get_xlim()
+    target.set_major_formatter(fmt)
+    if lo > 0 and hi / lo < 30:  # minor labels only where there are few decades to label
+        target.set_minor_formatter(fmt)
+
+
 def _finite(x: Any) -> bool:
     return x is not None and isinstance(x, (int, float)) and math.isfinite(x)
 
@@ -142,6 +154,7 @@ def ratio_vs_gamma(rows: Sequence[Row], *, ax: Axes | None = None, bounds: bool 
     if log:
         ax.set_yscale("log")
         ax.set_ylim(bottom=floor / 2)  # the lower bound tends to 0 as gamma -> 1: keep the data in view
+        _plain_log_ticks(ax)
     ax.set_xlabel(r"discount $\gamma$ (dimensionless)")
     ax.set_ylabel(r"$E_{cor} / E_{dec}$ (ratio, dimensionless)")
     ax.set_title("Price of uncorrelation in the chain games")
