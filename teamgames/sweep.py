@@ -296,7 +296,7 @@ def _verify_tasks(entry: Mapping[str, Any], where: str) -> Iterator[SweepTask]:
                                         "gamma": g})
 
 
-def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> SweepConfig:
+def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config", default_name: str = "sweep") -> SweepConfig:
     """Validate a sweep configuration and expand it into tasks.
 
     The configuration is a mapping (the content of a JSON or TOML file)::
@@ -336,6 +336,8 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> Swe
         The configuration.
     where
         Name used in error messages.
+    default_name
+        The sweep's name when the configuration has no ``name``.
 
     Returns
     -------
@@ -350,7 +352,7 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config") -> Swe
     fmt = data.get("format", "teamgames.sweep/1")
     if fmt != "teamgames.sweep/1":
         raise FormatError(f"{where}.format: expected 'teamgames.sweep/1', got {fmt!r}")
-    name = data.get("name", "sweep")
+    name = data.get("name", default_name)
     if not isinstance(name, str):
         raise FormatError(f"{where}.name: expected a string")
     solvers = _solvers(data.get("solvers", list(SOLVERS)), f"{where}.solvers")
@@ -401,7 +403,7 @@ def load_sweep_config(path: str | os.PathLike[str]) -> SweepConfig:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise FormatError(f"{p}: not valid JSON: line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    return parse_sweep_config(data, where=p.name)
+    return parse_sweep_config(data, where=p.name, default_name=p.stem)
 
 
 # --------------------------------------------------------------------------------------- one task
@@ -680,7 +682,8 @@ def run_sweep(
         Computes a task's result columns; :func:`run_task` by default.  Must be picklable for the
         process and Dask backends.
     progress
-        Called as ``progress(done, total, note)`` after each row.
+        Called as ``progress(done, pending, note)`` after each row (``done`` of the ``pending`` tasks
+        of this call, so that a rate and a time left can be shown; the note gives the rate).
     retry_errors
         Remove the rows of failed tasks from ``output`` first, so that those tasks run again.
 
@@ -721,8 +724,9 @@ def run_sweep(
         backend, results = "processes", _processes(fn, pending, n_jobs)
     completed = errors = 0
     total = len(task_list)
+    resumed = f", {skipped} done before" if skipped else ""
     if progress is not None:
-        progress(skipped, total, "")
+        progress(0, len(pending), resumed)
     with open(path, "a", encoding="utf-8", newline="") as f:
         writer = csv.writer(f, lineterminator="\n")
         for task, result in results:
@@ -733,7 +737,7 @@ def run_sweep(
             errors += bool(result.get("error"))
             if progress is not None:
                 rate = completed / max(time.perf_counter() - start, 1e-9)
-                progress(skipped + completed, total, f"{rate:.2f} tasks/s")
+                progress(completed, len(pending), f"{rate:.2f} tasks/s{resumed}")
     return SweepReport(path, total, skipped, completed, errors, time.perf_counter() - start, backend)
 
 
