@@ -41,6 +41,7 @@ from .result import LearningResult
 __all__ = [
     "SETTINGS",
     "ExperimentGame",
+    "benchmark_games",
     "train_setting",
     "mistake_test",
     "win_probability",
@@ -61,6 +62,26 @@ class ExperimentGame:
     game: TeamGame
     signal: int
     has_win: bool
+
+
+def benchmark_games() -> list[ExperimentGame]:
+    """The games of the learning benchmark and experiment, with the signal size used on each.
+
+    The paper's Proposition 1 game with ``m = 2`` and ``m = 3`` (``n = 3``, ``gamma = 1/2``), its
+    Proposition 2 chain with ``k = 3`` (``m = 2``, ``n = 3``, ``gamma = 9/10``), and
+    ``random_game(3, [2, 2], 2, gamma=0.9, rng=1)``: the first seed (0, 1, ..) whose gap
+    ``(E_cor - E_dec) / E_cor`` exceeds 5 % (8.8 %).  ``K`` is a multiple of the number of agreeing
+    joint actions on the paper's games (the correlated optimum plays each with probability ``1/m``),
+    and 16 on the random game, whose optimum is not a multiple of ``1/K``.
+    """
+    from ..families import chain, prop1, random_game
+
+    return [
+        ExperimentGame("prop1 m=2", prop1(2, 3, "1/2"), 8, True),
+        ExperimentGame("prop1 m=3", prop1(3, 3, "1/2"), 6, True),
+        ExperimentGame("chain k=3", chain(2, 3, 3, "9/10"), 8, True),
+        ExperimentGame("random s=1", random_game(3, [2, 2], 2, gamma=0.9, rng=1), 16, False),
+    ]
 
 
 def train_setting(game: TeamGame, setting: str, *, signal: int, member: int | None,
@@ -190,6 +211,7 @@ def experiment_tables(data: dict[str, Any], *, e_cor: dict[str, float]) -> dict[
                             vals = 100 * vals / e_cor[g["label"]]
                         else:
                             vals = 100 * vals
+                        vals = np.where(np.abs(vals) < 1e-9, 0.0, vals)  # no "-0.0" from rounding
                         cells = " | ".join(f"{v:.1f}" for v in vals)
                         lines.append(f"| {g['label']} | {mlabel} | {setting} | {cells} |")
             out[f"{table}_{what}"] = "\n".join(lines)
