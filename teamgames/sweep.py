@@ -24,6 +24,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import functools
 import io
@@ -698,7 +699,8 @@ def run_sweep(
 
     Notes
     -----
-    Rows are written by this process only, each followed by ``flush`` and ``fsync``.  A kill can
+    Rows are written by this process only, each followed by ``flush`` and ``fsync``, while it holds
+    an exclusive lock on ``OUTPUT.lock`` (a second sweep on the same file is refused).  A kill can
     leave at most one partial line, which the next run removes before appending; tasks whose row is
     complete are never run again, so a restarted sweep ends with exactly one row per task.  A task
     that raises is recorded with its ``error`` column set and is not run again on resume unless
@@ -710,6 +712,33 @@ def run_sweep(
     if len(set(ids)) != len(ids):
         raise FormatError("sweep: task ids repeat")
     path = Path(output)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _exclusive(path):
+        return _run_locked(task_list, path, n_jobs=n_jobs, scheduler=scheduler,
+                           task_function=task_function, progress=progress, retry_errors=retry_errors,
+                           start=start)
+
+
+@contextlib.contextmanager
+def _exclusive(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``OUTPUT.lock`` so that two sweeps never append to one file."""
+    import fcntl
+
+    with open(path.with_name(path.name + ".lock"), "a+") as lock:
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise FormatError(f"{path}: another sweep is writing to this file") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+
+
+def _run_locked(task_list: list[SweepTask], path: Path, *, n_jobs: int, scheduler: Any,
+                task_function: Callable[[SweepTask], Mapping[str, Any]],
+                progress: Callable[[float, float | None, str], None] | None, retry_errors: bool,
+                start: float) -> SweepReport:
     done, _ = _open_output(path, retry_errors=retry_errors)
     pending = [t for t in task_list if t.task_id not in done]
     skipped = len(task_list) - len(pending)

@@ -302,3 +302,13 @@ def test_verify_task_records_the_values_and_every_claim():
     assert out["cor_value"] == pytest.approx(90 / 121, abs=1e-9)
     assert out["verify_status"] in ("consistent", "inconsistent")
     assert "prop1." in out["detail"]
+
+
+def test_a_second_sweep_on_the_same_file_is_refused(tmp_path):
+    from teamgames.sweep import _exclusive
+
+    out = tmp_path / "s.csv"
+    with _exclusive(out):  # as if another sweep were running
+        with pytest.raises(FormatError, match="another sweep"):
+            run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task)
+    assert run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task).completed == 2

@@ -43,16 +43,14 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..errors import FormatError
-    from ..sweep import _open_output, load_sweep_config, read_sweep, run_sweep, summarize_sweep
+    from ..sweep import load_sweep_config, read_sweep, run_sweep, summarize_sweep
 
     if args.jobs == 0 or args.jobs < -1:
         raise FormatError(f"--jobs: {args.jobs} is not a number of processes (use >= 1 or -1)")
     config = load_sweep_config(args.config)
     output = Path(args.output) if args.output else Path(args.config).with_suffix(".csv")
     if args.dry_run:
-        done: set[str] = set()
-        if output.exists():
-            done, _ = _open_output(output)
+        done = {r["task_id"] for r in read_sweep(output)} if output.exists() else set()
         pending = [t.task_id for t in config.tasks if t.task_id not in done]
         emit(args, {"config": str(args.config), "output": str(output), "total": len(config.tasks),
                     "pending": pending},
