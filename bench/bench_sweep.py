@@ -43,7 +43,7 @@ from teamgames.sweep import parse_sweep_config, read_sweep, run_sweep  # noqa: E
 
 RESULTS = ROOT / "bench" / "results" / "bench_sweep.json"
 DOCS = ROOT / "docs" / "benchmarks.md"
-BEGIN, END = "<!-- sweeps:begin -->", "<!-- sweeps:end -->"
+SECTION = "## Sweeps"
 LOAD_BEFORE: list[float] = []
 
 
@@ -70,7 +70,7 @@ def _timed(tasks, out: Path, **kwargs) -> tuple[float, int]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--games", type=int, default=200, help="random games (seeds 0..games-1)")
-    ap.add_argument("--states", type=int, default=100)
+    ap.add_argument("--states", type=int, default=500)
     ap.add_argument("--team-actions", type=lambda s: [int(x) for x in s.split(",")], default=[4, 4])
     ap.add_argument("--adversary-actions", type=int, default=4)
     ap.add_argument("--successors", type=int, default=4)
@@ -141,8 +141,7 @@ def _update_docs(result: dict, table: str) -> None:
     md_rows = ["| " + " | ".join(c.strip() for c in re.split(r"\s{2,}", ln)) + " |" for ln in lines]
     md_rows[1] = "| " + " | ".join("---" for _ in md_rows[0].split("|")[1:-1]) + " |"
     section = "\n".join([
-        BEGIN,
-        "## Sweeps",
+        SECTION,
         "",
         f"`{result['command'].strip()}` runs one sweep of {len(result['runs']) and result['runs'][0]['tasks']} "
         f"seeded random games ({cfg['states']} states, team actions {cfg['team_actions']}, "
@@ -158,13 +157,16 @@ def _update_docs(result: dict, table: str) -> None:
         "",
         "The speed-up is the serial wall time over the backend's; the three runs are checked to "
         "produce the same rows.",
-        END,
+        "",
     ])
+    # the section runs from its heading to the next "## " heading (the convention of every bench script)
     text = DOCS.read_text(encoding="utf-8") if DOCS.exists() else "# Benchmarks\n"
-    if BEGIN in text and END in text:
-        text = text[: text.index(BEGIN)] + section + text[text.index(END) + len(END):]
+    if SECTION in text:
+        start = text.index(SECTION)
+        nxt = text.find("\n## ", start + len(SECTION))
+        text = text[:start] + section + ("" if nxt == -1 else "\n" + text[nxt + 1:])
     else:
-        text = text.rstrip("\n") + "\n\n" + section + "\n"
+        text = text.rstrip("\n") + "\n\n" + section
     DOCS.write_text(text, encoding="utf-8")
 
 
