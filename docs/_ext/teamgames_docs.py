@@ -27,7 +27,7 @@ from sphinx.util.nodes import nested_parse_with_titles
 API_MODULES: tuple[str, ...] = (
     "teamgames.game", "teamgames.families", "teamgames.policy", "teamgames.results",
     "teamgames.io", "teamgames.evaluate", "teamgames.correlated", "teamgames.decentralized",
-    "teamgames.exact", "teamgames.symbolic", "teamgames.verify", "teamgames.learning",
+    "teamgames.exact", "teamgames.symbolic", "teamgames.signal", "teamgames.verify", "teamgames.learning",
     "teamgames.env", "teamgames.sweep", "teamgames.plot", "teamgames.errors",
 )
 
