@@ -153,7 +153,7 @@ def _ratio_defined(cid: str, k_of: Callable[[int], int]) -> Assessor:
         if kk == 1:
             return Assessment(cid, "holds", None, None, at)
         return Assessment(cid, "holds-conditionally", "0 < gamma < 1 (at gamma = 0 both values are 0)",
-                          None, at)
+                          1.0, at)
     return f
 
 
@@ -195,7 +195,7 @@ def _arbitrary(m: int, n: int, k: int, gamma: Fraction | None) -> Assessment:
     cid = "prop2.arbitrarily-larger"
     if m >= 2 and n >= 3:
         return Assessment(cid, "holds-conditionally", "m >= 2, n >= 3, fixed 0 < gamma < 1, as k -> infinity "
-                          "(R > 1); for fixed k the ratio never exceeds m^(k(n-2))", None,
+                          "(R > 1); for fixed k the ratio never exceeds m^(k(n-2))", 1.0,
                           None if gamma is None else gamma > 0)
     return Assessment(cid, "fails", "m = 1 or n = 2: the ratio is 1 for every k", None,
                       None if gamma is None else False)
@@ -209,7 +209,7 @@ def _ctde_suboptimal(m: int, n: int, k: int, gamma: Fraction | None) -> Assessme
         at = r is not None and r > 1
     if m >= 2 and n >= 3:
         return Assessment(cid, "holds-conditionally", "m >= 2, n >= 3 and 0 < gamma < 1 (or k = 1): "
-                          "E_dec < E_cor in the chain games", None, at)
+                          "E_dec < E_cor in the chain games", 1.0, at)
     return Assessment(cid, "fails", "m = 1 or n = 2: E_dec = E_cor", None, at)
 
 
@@ -217,7 +217,7 @@ def _prop2_omega(m: int, n: int, k: int, gamma: Fraction | None) -> Assessment:
     return Assessment("prop2.statement", "holds-conditionally",
                       "read as Omega(m^(k(n-2))) as m -> infinity for fixed gamma in (0, 1), n, k: "
                       "(1-gamma)^k m^(k(n-2)) <= ratio <= m^(k(n-2)); not uniform in gamma (ratio -> 1 as "
-                      "gamma -> 1)", None, None if gamma is None else gamma > 0 or k == 1)
+                      "gamma -> 1)", 1.0, None if gamma is None else gamma > 0 or k == 1)
 
 
 # ============================================================================ the registry
@@ -390,7 +390,8 @@ _CLAIM_LIST: list[Claim] = [
           "'decentralized equilibrium' that of the optimal decentralized policy.", "holds", None,
           "Imprecise name: this is the team's max-min value with a correlation device (TMECor; the team "
           "acting as one player), not Aumann's correlated equilibrium (no incentive constraints); the "
-          "values are max-min values of the team committing first, which is how they are computed here.",
+          "values are max-min values of the team committing first, which is how they are computed here. "
+          "E_dec is the value over stationary Markov product policies, the paper's CTDE policies.",
           ("definition",), _const("sec4.1.terminology", "holds")),
     Claim("sec4.2.deterministic", "pou", "Sec. 4.2 (citing Puterman 2014)",
           "In an MDP or a fully observable fully cooperative correlated multi-agent MDP there is an "
