@@ -95,8 +95,8 @@ def apply_mistakes(actions: NDArray[np.int64], worst: NDArray[np.int64], mistake
     ``worst[e, i]`` is member ``i``'s argmin-Q action in episode ``e`` (used by ``kind="worst"``).
     """
     E, T = actions.shape
-    who = (np.full(E, int(mistakes.member)) if mistakes.member is not None
-           else rng.integers(0, T, size=E))
+    who = np.asarray(np.full(E, int(mistakes.member)) if mistakes.member is not None
+                     else rng.integers(0, T, size=E))
     err = rng.random(E) < mistakes.rate
     out = actions.copy()
     rows = np.flatnonzero(err)
@@ -125,6 +125,11 @@ def _schedule(start: float, end: float, frac: float, decay: float) -> float:
     if decay <= 0 or frac >= decay:
         return end
     return start + (end - start) * frac / decay
+
+
+def _seed_seq(gen: np.random.Generator) -> Any:
+    """The generator's SeedSequence (typed loosely: the stubs' ISeedSequence has no ``spawn``)."""
+    return gen.bit_generator.seed_seq
 
 
 def train_q(
@@ -215,7 +220,7 @@ def train_q(
         seed = int(rng)
     root = as_generator(rng)
     g_signal, g_team, g_adv, g_env, g_init = (np.random.default_rng(s) for s in
-                                              root.bit_generator.seed_seq.spawn(5)) \
+                                              _seed_seq(root).spawn(5)) \
         if hasattr(root.bit_generator, "seed_seq") and root.bit_generator.seed_seq is not None \
         else tuple(np.random.default_rng(root.integers(2**63)) for _ in range(5))
     K = int(signal)
