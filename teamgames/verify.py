@@ -261,7 +261,7 @@ _CLAIM_LIST: list[Claim] = [
           "0 < gamma < gamma*_2 = (m^(n-1) - c m)/(m^(n-1) - c m + c - 1), c = m^((n-2)/2); never when "
           "m = 1 or n = 2",
           "The paper asserts it for every gamma < 1; it fails for gamma >= gamma*_2 (e.g. m=2, n=3: "
-          "gamma* = (8 - 2 sqrt 2)/7 = 0.7388; at gamma = 9/10 the ratio is 1.3225 < 2) and at gamma = 0 "
+          "gamma* = (8 - 2 sqrt 2)/7 = 0.7388; at gamma = 9/10 the ratio is 169/121 = 1.397 < 2) and at gamma = 0 "
           "(0/0).", ("ratio", "threshold", "exact rationals at gamma* -/+ 1e-12"),
           _gap_assessor("prop1.game-gap", _k2)),
     Claim("prop1.cor-policy", "prop1", "Sec. 4.1, proof of Proposition 1",

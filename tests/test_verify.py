@@ -52,6 +52,8 @@ def test_key_findings() -> None:
     # hand-derived: gamma* = (4 - 2 sqrt 2)/(3 - sqrt 2); at 9/10 the ratio is (169/121) < 2
     assert math.isclose(by["prop1.game-gap"].gamma_bound, (4 - 2 * math.sqrt(2)) / (3 - math.sqrt(2)))
     assert by["prop1.game-gap"].holds_at_gamma is False
+    assert sym.chain_ratio(2, 3, 2, F(9, 10)) == F(169, 121)  # R = 1.3/1.1 = 13/11
+    assert "169/121" in next(c.finding for c in V.CLAIMS if c.id == "prop1.game-gap")
     assert by["A2.prop1-edec"].status == "fails"
     assert by["prop1.proof-gap"].gamma_bound < by["prop1.game-gap"].gamma_bound
     assert {a.claim: a.status for a in V.assess("prop1", 2, 2, 2)}["prop1.statement"] == "fails"
