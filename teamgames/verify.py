@@ -829,6 +829,28 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
                      "ratio_at_least": ratio_lo, "status": d_sol.status})
         if worst is None or ratio_lo > worst["ratio_at_least"]:
             worst = rows[-1]
+    # unequal action counts: the factor is prod m_i / max m_i (the largest member plays the marginal)
+    unequal = []
+    counts = (2, 3)
+    f_u = sym.pou_factor(counts)
+    for i in range(min(samples, 3)):
+        shape = (*counts, 2)
+        U = (rng.random(shape) < rng.uniform(0.2, 0.6)) * rng.random(shape)
+        U[(0,) * len(shape)] += 1e-3  # some positive payoff
+        Uf = U.reshape(-1, 2)
+        c_sol = solve_stage_correlated(Uf)
+        d_sol = solve_stage_decentralized(Uf, list(counts), time_limit=max(0.05, budget))
+        x = np.asarray(c_sol.team, dtype=np.float64).reshape(counts)
+        top = int(np.argmax(counts))
+        marg = x.sum(axis=tuple(a for a in range(len(counts)) if a != top))
+        shape_m = [1] * len(counts)
+        shape_m[top] = counts[top]
+        prod = np.ones(counts) / f_u * marg.reshape(shape_m)
+        guar = float((prod.reshape(-1) @ Uf).min())
+        checks.add(f"random nonnegative game with team actions {list(counts)} #{i}: v_cor <= "
+                   f"(prod m_i / max m_i) v_dec, the constructive product policy guarantees v_cor / {f_u}",
+                   guar >= c_sol.lower / f_u - 1e-12 and c_sol.lower <= f_u * d_sol.upper + 1e-9)
+        unequal.append({"v_cor": c_sol.lower, "v_dec_upper": d_sol.upper, "constructive": guar})
     return {
         "game": f"agreement-m{m}-n{n}",
         "e_cor": float(v_cor), "e_cor_exact": _fstr(v_cor),
@@ -839,6 +861,7 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
                              "bound_fails": bool(fails)},
         "search": {"team_actions": [mm] * tt, "adversary_actions": mm, "samples": samples, "seed": seed,
                    "factor": sym.pou_factor([mm] * tt), "worst": worst, "games": rows},
+        "unequal_counts": {"team_actions": list(counts), "factor": f_u, "games": unequal},
         "proofs": proofs,
     }
 
