@@ -40,7 +40,8 @@ exploration rate ``eps_t``.  Without this normalization the paper's ``lambda_I =
 lock in the first, unbalanced split of the levels they try (measured in ``docs/learning.md``).
 
 The adversary never sees ``z`` (see :mod:`teamgames.learning.adversaries`).  Against the
-best-response adversary the team's greedy policy is re-read every ``refresh`` steps.  The paper's
+best-response adversary the team's decision rule is re-read every ``refresh`` steps (with training
+mistakes: the team's play including them, :meth:`MistakeModel.joint`).  The paper's
 mistake models (Eq. 2) perturb one member's action during training (``mistakes=``); the update uses
 the action actually played, as Algorithm 1 stores ``a_mis`` in the replay buffer.
 """
@@ -149,6 +150,7 @@ def train_q(
     adversary_alpha: float = 0.1,
     adversary_epsilon: float = 0.1,
     eval_points: int = 40,
+    normalize_mi: bool = True,
     rng: RngLike = None,
     seed: int | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -186,6 +188,9 @@ def train_q(
         Step size and exploration of the learning adversary.
     eval_points
         Number of points of the learning curve (each an exact worst-case value).
+    normalize_mi
+        Weight the MI reward by ``lambda_t`` of the module docstring (default); False uses the
+        constant raw weight ``lambda_I`` (for comparison).
     rng
         Seed or Generator.  The team's signal, the members' exploration, the adversary and the
         environment use independent streams spawned from it, so a seed fixes the whole run.
@@ -238,7 +243,7 @@ def train_q(
     use_mi = mi > 0 and K > 1
     # lambda_I * (1 - gamma) / log K: the bonus divided by its maximum log K, on the scale of one
     # step's share (1 - gamma) of a value; it further decays with the exploration rate (see module doc)
-    mi_scale = mi * (1.0 - game.discount) / math.log(K) if use_mi else 0.0
+    mi_scale = (mi * (1.0 - game.discount) / math.log(K) if normalize_mi else mi) if use_mi else 0.0
     gamma = game.discount
     E = int(n_envs)
     n_batches = max(1, -(-int(steps) // E))
@@ -274,7 +279,7 @@ def train_q(
             else:
                 adv.refresh(greedy_joint(p_now, t_actions))
         eps = _schedule(epsilon[0], epsilon[1], t / n_batches, decay)
-        lam = mi_scale * eps / epsilon[0] if epsilon[0] > 0 else mi_scale
+        lam = mi_scale * eps / epsilon[0] if (epsilon[0] > 0 and normalize_mi) else mi_scale
         z = sig.draw(E)
         a = np.empty((E, T), dtype=np.int64)
         worst = np.empty((E, T), dtype=np.int64)
@@ -330,7 +335,7 @@ def train_q(
     settings: dict[str, Any] = {
         "signal": K, "mi": float(mi), "steps": int(steps), "n_envs": E, "alpha": float(alpha),
         "epsilon": [float(epsilon[0]), float(epsilon[1])], "decay": float(decay),
-        "mi_rate": float(mi_rate), "refresh": int(refresh),
+        "mi_rate": float(mi_rate), "refresh": int(refresh), "normalize_mi": bool(normalize_mi),
         "mistakes": None if mistakes is None else {"kind": mistakes.kind, "rate": float(mistakes.rate),
                                                    "member": mistakes.member},
     }
