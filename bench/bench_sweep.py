@@ -13,7 +13,7 @@ It prints a table, writes ``bench/results/bench_sweep.json`` and, with ``--updat
 
 Usage::
 
-    python bench/bench_sweep.py                   # 200 games, about 2.5 minutes on 2 cores
+    python bench/bench_sweep.py                   # 200 games, 2 repeats, about 3 minutes on 2 cores
     python bench/bench_sweep.py --games 40        # quicker
     python bench/bench_sweep.py --update-docs
 """
@@ -70,12 +70,13 @@ def _timed(tasks, out: Path, **kwargs) -> tuple[float, int]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--games", type=int, default=200, help="random games (seeds 0..games-1)")
-    ap.add_argument("--states", type=int, default=500)
+    ap.add_argument("--states", type=int, default=300)
     ap.add_argument("--team-actions", type=lambda s: [int(x) for x in s.split(",")], default=[4, 4])
     ap.add_argument("--adversary-actions", type=int, default=4)
     ap.add_argument("--successors", type=int, default=4)
     ap.add_argument("--solvers", nargs="+", default=["correlated"], choices=["correlated", "decentralized"])
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=2, help="interleaved repeats; the best time is kept")
     ap.add_argument("--update-docs", action="store_true", help="rewrite the Sweeps section of docs/benchmarks.md")
     args = ap.parse_args(argv)
 
@@ -85,23 +86,31 @@ def main(argv: list[str] | None = None) -> int:
     LOAD_BEFORE = list(os.getloadavg())
     config = parse_sweep_config(_config(args))
     tasks = list(config.tasks)
-    runs = []
-    with tempfile.TemporaryDirectory() as tmp:
+    backends = [("serial", "serial", 1, {"n_jobs": 1}),
+                ("local", "local processes (joblib)", args.workers, {"n_jobs": args.workers}),
+                ("dask", "Dask LocalCluster", args.workers, None)]
+    best: dict[str, float] = {}
+    all_seconds: dict[str, list[float]] = {k: [] for k, *_ in backends}
+    with tempfile.TemporaryDirectory() as tmp, LocalCluster(
+            n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None) as cluster:
         tmpdir = Path(tmp)
-        secs, n = _timed(tasks, tmpdir / "serial.csv", n_jobs=1)
-        runs.append({"backend": "serial", "workers": 1, "seconds": secs, "tasks": n})
-        secs, n = _timed(tasks, tmpdir / "local.csv", n_jobs=args.workers)
-        runs.append({"backend": "local processes (joblib)", "workers": args.workers, "seconds": secs, "tasks": n})
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                          host="127.0.0.1", dashboard_address=None) as cluster:
-            secs, n = _timed(tasks, tmpdir / "dask.csv", scheduler=cluster.scheduler_address)
-        runs.append({"backend": "Dask LocalCluster", "workers": args.workers, "seconds": secs, "tasks": n})
-        # the three runs computed the same rows
-        values = [sorted((r["task_id"], round(r["cor_value"] or 0.0, 9)) for r in read_sweep(tmpdir / f"{k}.csv"))
+        # interleaved repeats, best of each: the machine's other load hits every backend alike
+        for rep in range(args.repeats):
+            for key, _name, _workers, kwargs in backends:
+                out = tmpdir / f"{key}-{rep}.csv"
+                kw = kwargs if kwargs is not None else {"scheduler": cluster.scheduler_address}
+                secs, n = _timed(tasks, out, **kw)
+                all_seconds[key].append(secs)
+                best[key] = min(best.get(key, secs), secs)
+        # the three backends computed the same rows
+        values = [sorted((r["task_id"], round(r["cor_value"] or 0.0, 9)) for r in read_sweep(tmpdir / f"{k}-0.csv"))
                   for k in ("serial", "local", "dask")]
         if not values[0] == values[1] == values[2]:
             raise SystemExit("bench: the backends disagree on the values")
-        task_seconds = sum(r["seconds"] for r in read_sweep(tmpdir / "serial.csv"))
+        task_seconds = sum(r["seconds"] for r in read_sweep(tmpdir / "serial-0.csv"))
+    runs = [{"backend": name, "workers": workers, "seconds": best[key], "all_seconds": all_seconds[key],
+             "tasks": len(tasks)} for key, name, workers, _ in backends]
     serial = runs[0]["seconds"]
     for r in runs:
         r["tasks_per_second"] = r["tasks"] / r["seconds"]
@@ -155,8 +164,9 @@ def _update_docs(result: dict, table: str) -> None:
         "",
         *md_rows,
         "",
-        "The speed-up is the serial wall time over the backend's; the three runs are checked to "
-        "produce the same rows.",
+        f"Wall times are the best of {len(result['runs'][0]['all_seconds'])} interleaved repeats; the "
+        "speed-up is the serial wall time over the backend's; the backends are checked to produce the "
+        "same rows. The Dask time includes the cluster's scheduling of each task but not its start-up.",
         "",
     ])
     # the section runs from its heading to the next "## " heading (the convention of every bench script)
