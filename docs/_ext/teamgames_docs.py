@@ -27,9 +27,17 @@ from sphinx.util.nodes import nested_parse_with_titles
 API_MODULES: tuple[str, ...] = (
     "teamgames.game", "teamgames.families", "teamgames.policy", "teamgames.results",
     "teamgames.io", "teamgames.evaluate", "teamgames.correlated", "teamgames.decentralized",
-    "teamgames.exact", "teamgames.symbolic", "teamgames.signal", "teamgames.verify", "teamgames.learning",
+    "teamgames.exact", "teamgames.symbolic", "teamgames.signal", "teamgames.verify",
+    "teamgames.learning", "teamgames.learning.qlearning", "teamgames.learning.policy_gradient",
+    "teamgames.learning.adversaries", "teamgames.learning.signal", "teamgames.learning.result",
+    "teamgames.learning.run", "teamgames.learning.experiment",
     "teamgames.env", "teamgames.sweep", "teamgames.plot", "teamgames.errors",
 )
+
+#: Packages whose ``__init__`` only re-exports their submodules' names: their docstring is shown,
+#: their members are documented under the submodules (documenting both would describe every object
+#: twice).
+_DOCSTRING_ONLY: frozenset[str] = frozenset({"teamgames.learning"})
 
 #: Pages maintained beside the rest of the site; a toctree entry naming one is dropped while absent.
 OPTIONAL_PAGES: tuple[str, ...] = (
@@ -112,7 +120,10 @@ class ApiReference(SphinxDirective):
             if not _importable(name):
                 continue
             title = f"``{name}``"
-            lines += [title, "-" * len(title), "", f".. automodule:: {name}", ""]
+            lines += [title, "-" * len(title), "", f".. automodule:: {name}"]
+            if name in _DOCSTRING_ONLY:
+                lines.append("   :no-members:")
+            lines.append("")
         node = nodes.section()
         node.document = self.state.document
         nested_parse_with_titles(self.state, StringList(lines, source="teamgames-api"), node)
