@@ -78,7 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=2, help="interleaved repeats; the best time is kept")
     ap.add_argument("--update-docs", action="store_true", help="rewrite the Sweeps section of docs/benchmarks.md")
+    ap.add_argument("--docs-from-json", action="store_true",
+                    help="only rewrite the Sweeps section from bench/results/bench_sweep.json (no run)")
     args = ap.parse_args(argv)
+    if args.docs_from_json:
+        result = json.loads(RESULTS.read_text(encoding="utf-8"))
+        _update_docs(result, _table(result))
+        print(f"updated the Sweeps section of {DOCS.relative_to(ROOT)} from {RESULTS.relative_to(ROOT)}")
+        return 0
 
     from dask.distributed import LocalCluster
 
@@ -129,10 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    table = format_table(
-        [[r["backend"], r["workers"], f"{r['seconds']:.1f}", f"{r['tasks_per_second']:.2f}", f"{r['speedup']:.2f}"]
-         for r in runs],
-        ["backend", "workers", "wall s", "tasks/s", "speed-up"])
+    table = _table(result)
     print(f"{len(tasks)} random games ({args.states} states, team {args.team_actions}, "
           f"adversary {args.adversary_actions}, {args.successors} successors), solvers {args.solvers}, "
           f"{result['mean_task_seconds']:.3f} s per task on {os.cpu_count()} cores\n")
@@ -142,6 +146,13 @@ def main(argv: list[str] | None = None) -> int:
         _update_docs(result, table)
         print(f"updated the Sweeps section of {DOCS.relative_to(ROOT)}")
     return 0
+
+
+def _table(result: dict) -> str:
+    return format_table(
+        [[r["backend"], r["workers"], f"{r['seconds']:.1f}", f"{r['tasks_per_second']:.2f}", f"{r['speedup']:.2f}"]
+         for r in result["runs"]],
+        ["backend", "workers", "wall s", "tasks/s", "speed-up"])
 
 
 def _update_docs(result: dict, table: str) -> None:
