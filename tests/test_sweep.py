@@ -312,3 +312,20 @@ def test_a_second_sweep_on_the_same_file_is_refused(tmp_path):
         with pytest.raises(FormatError, match="another sweep"):
             run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task)
     assert run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task).completed == 2
+
+
+def test_sweep_command_on_a_dask_scheduler_solves_real_games(tmp_path, capsys):
+    distributed = pytest.importorskip("dask.distributed")
+    from teamgames.cli import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('solvers = ["correlated"]\n[[family]]\nfamily = "prop1"\nm = 2\nn = 3\n'
+                   'gamma = ["1/2", "9/10"]\n')
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        assert main(["sweep", str(cfg), "--scheduler", cluster.scheduler_address, "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["backend"], data["completed"]) == ("dask", 2)
+    # Proposition 1's game: E_cor = gamma (1/m)^2 / (1 - (1 - 1/m) gamma)^2, by hand
+    got = {r["gamma_text"]: r["cor_value"] for r in read_sweep(cfg.with_suffix(".csv"))}
+    assert got == pytest.approx({"1/2": 2 / 9, "9/10": 90 / 121}, abs=1e-7)
