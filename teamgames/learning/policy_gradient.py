@@ -87,7 +87,7 @@ def train_pg(
     game: TeamGame,
     *,
     iterations: int = 2000,
-    step_size: float = 1.0,
+    step_size: float = 3.0,
     eval_points: int = 40,
     rng: RngLike = None,
     seed: int | None = None,
