@@ -164,7 +164,7 @@ def _update_docs(result: dict, table: str) -> None:
         SECTION,
         "",
         f"`{result['command'].strip()}` runs one sweep of {len(result['runs']) and result['runs'][0]['tasks']} "
-        f"seeded random games ({cfg['states']} states, team actions {cfg['team_actions']}, "
+        f"seeded random games ({cfg['states']} states, team actions {cfg['team_actions'][0]}, "
         f"{cfg['adversary_actions']} adversary actions, {cfg['successors']} successors per row, "
         f"$\\gamma = 0.9$), each solved for {' and '.join(result['config']['solvers'])} values "
         f"({result['mean_task_seconds']:.3f} s per task), three ways: serially, on local worker "
@@ -175,6 +175,11 @@ def _update_docs(result: dict, table: str) -> None:
         "",
         *md_rows,
         "",
+        *([f"The machine was shared with other jobs during the run (load average "
+           f"{result['load_average_before'][0]:.1f} on {result['cpu_count']} cores): the backends "
+           "competed with those jobs for the cores, and the speed-ups reflect it.", ""]
+          if result.get("load_average_before") and result["load_average_before"][0] > result["cpu_count"]
+          else []),
         f"Wall times are the best of {len(result['runs'][0]['all_seconds'])} interleaved repeats; the "
         "speed-up is the serial wall time over the backend's; the backends are checked to produce the "
         "same rows. The Dask time includes the cluster's scheduling of each task but not its start-up.",
