@@ -120,7 +120,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -296,13 +296,6 @@ class _Matrix:
         self.indptr, self.indices, self.data, self.shape = indptr, indices, data, shape
         self.row_of = (np.repeat(np.arange(shape[0]), np.diff(indptr)) if row_of is None else row_of)
 
-    @classmethod
-    def from_dense(cls, M: NDArray[np.float64]) -> "_Matrix":
-        rows, cols = np.nonzero(M)
-        indptr = np.searchsorted(rows, np.arange(M.shape[0] + 1)).astype(np.int32)
-        return cls(indptr, cols.astype(np.int32), M[rows, cols].astype(np.float64), M.shape,
-                   rows.astype(np.int64))
-
     def rmatvec(self, y: NDArray[np.float64], *, absolute: bool = False) -> NDArray[np.float64]:
         """``A^T y`` (or ``|A|^T |y|``)."""
         if absolute:
@@ -387,26 +380,30 @@ def _safe_dual_bound(c: NDArray[np.float64], A: _Matrix, row_lo: NDArray[np.floa
     over the row range and the column box gives ``sum_r max_{t in [lo_r, hi_r]} y_r t +
     sum_j max_{z_j in [lo_j, hi_j]} d_j z_j``.  Multipliers pointing at an infinite side are set to
     zero.  Both sign conventions of ``y`` are tried (each gives a valid bound) and the smaller is
-    kept.  The floating-point error of the evaluation is bounded by ``k * eps * (sum of absolute
-    terms)`` with ``k`` the number of operations, which is added.
+    kept.  The floating-point error of the evaluation is added: ``d_j`` is a sum of ``nnz_j + 1``
+    products, so its error is at most ``(nnz_j + 2) eps (|c_j| + (|A|^T |y|)_j)``, which costs at
+    most ``max(|lo_j|, |hi_j|)`` times that; the final sums of ``n`` terms add ``n eps`` times the sum
+    of their absolute values (the classical bounds of Higham, *Accuracy and Stability of Numerical
+    Algorithms*, section 4.2, taken with a factor 2 to spare).
     """
     fin_hi = np.isfinite(row_hi)
     fin_lo = np.isfinite(row_lo)
     hi0 = np.where(fin_hi, row_hi, 0.0)
     lo0 = np.where(fin_lo, row_lo, 0.0)
-    aty = A.rmatvec(y)
-    k = A.data.size + A.shape[0] + 2 * A.shape[1] + 8
+    nnz_col = np.bincount(A.indices, minlength=A.shape[1]) + 2.0
+    reach = np.maximum(np.abs(col_lo), np.abs(col_hi))
+    n_terms = A.shape[0] + A.shape[1] + 2
     best = _INF
     for sgn in (1.0, -1.0):
         ys = sgn * y
         ys = np.where(ys > 0, np.where(fin_hi, ys, 0.0), np.where(fin_lo, ys, 0.0))
         h = np.where(ys > 0, ys * hi0, ys * lo0)
-        d = c - A.rmatvec(ys) if not np.array_equal(np.abs(ys), np.abs(y)) else c - sgn * aty
+        d = c - A.rmatvec(ys)
         g = np.maximum(d * col_lo, d * col_hi)
         total = float(h.sum() + g.sum())
-        scale = float(np.abs(h).sum() + ((np.abs(c) + A.rmatvec(ys, absolute=True))
-                                         * np.maximum(np.abs(col_lo), np.abs(col_hi))).sum())
-        best = min(best, total + 4.0 * k * _EPS * scale + 1e-300)
+        err_d = nnz_col * _EPS * (np.abs(c) + A.rmatvec(ys, absolute=True))
+        err = float((err_d * reach).sum()) + n_terms * _EPS * float(np.abs(h).sum() + np.abs(g).sum())
+        best = min(best, total + 2.0 * err + 1e-300)
     return best
 
 
@@ -612,12 +609,11 @@ class _Relaxation:
 class _Primal:
     """Exact best responses and alternating local search for the team's product strategies."""
 
-    def __init__(self, Qt: NDArray[np.float64], lp: _LP) -> None:
+    def __init__(self, Qt: NDArray[np.float64]) -> None:
         self.Qt = Qt
         self.T = Qt.ndim - 1
         self.dims = Qt.shape[:-1]
         self.B = Qt.shape[-1]
-        self.lp = lp
         self.best_value = -_INF
         self.best: list[NDArray[np.float64]] | None = None
         self.evaluations = 0
@@ -639,34 +635,26 @@ class _Primal:
         return out
 
     def best_response(self, xs: Sequence[NDArray[np.float64]], i: int) -> NDArray[np.float64]:
-        """Member ``i``'s exact best response: the matrix game ``max_x min_b x^T R_i`` (an LP)."""
+        """Member ``i``'s exact best response: the matrix game ``max_x min_b x^T R_i`` (an LP).
+
+        Solved by :func:`teamgames.correlated.solve_stage_correlated` (certified by its duality
+        gap); a pure action is kept when it is at least as good as the mixed solution.
+        """
+        from .correlated import solve_stage_correlated
+
         R = self.reduced(xs, i)
-        m, B = R.shape
-        # a dominant pure action solves it without an LP
+        m = R.shape[0]
         cols = R.min(axis=1)
         k = int(np.argmax(cols))
-        if m == 1:
-            return np.ones(1)
-        A = _Matrix.from_dense(np.vstack([np.hstack([-R.T, np.ones((B, 1))]),
-                                          np.concatenate([np.ones(m), [0.0]])[None, :]]))
-        row_lo = np.concatenate([np.full(B, -_INF), [1.0]])
-        row_hi = np.concatenate([np.zeros(B), [1.0]])
-        c = np.zeros(m + 1)
-        c[m] = 1.0
-        col_lo = np.concatenate([np.zeros(m), [float(R.min()) - 1.0]])
-        col_hi = np.concatenate([np.ones(m), [float(R.max()) + 1.0]])
-        res = self.lp.solve(c=c, A=A, row_lo=row_lo, row_hi=row_hi, col_lo=col_lo, col_hi=col_hi,
-                            safe=False)
         pure = np.zeros(m)
         pure[k] = 1.0
-        if res is None:
+        if m == 1:
             return pure
-        x = np.clip(res[0][:m], 0.0, None)
+        x = np.clip(solve_stage_correlated(R).team, 0.0, None)
         s = x.sum()
-        if s <= 0:
+        if not s > 0:
             return pure
         x = x / s
-        # keep the pure action if the LP's rounding made the mixed one worse
         return x if float((x @ R).min()) >= float(cols[k]) else pure
 
     def local_search(self, xs: Sequence[NDArray[np.float64]], *, rounds: int = 30,
@@ -773,7 +761,7 @@ def solve_stage_decentralized(
     lp = _LP()
     orders = _symmetry_orders(Qt)
     relax = _Relaxation(Qt, orders)
-    primal = _Primal(Qt, lp)
+    primal = _Primal(Qt)
 
     # ---- primal starts
     uniform = [np.full(m, 1.0 / m) for m in dims]
@@ -1173,6 +1161,7 @@ def solve_decentralized(
     max_iter: int = 100,
     exact: bool | None = None,
     rng: RngLike = 0,
+    progress: Callable[..., None] | None = None,
 ) -> SolveResult:
     """The decentralized value ``E_dec`` of a team game and an optimal stationary product policy.
 
@@ -1207,6 +1196,8 @@ def solve_decentralized(
         Evaluate the policy in exact rational arithmetic (default: when the game is exact).
     rng
         Seed for the stage solver's random starts.
+    progress
+        Optional callback ``progress(done, total, note)`` called after every state's stage solve.
 
     Returns
     -------
@@ -1277,6 +1268,8 @@ def solve_decentralized(
                                                incumbent=[m[s] for m in margs], deadline=deadline,
                                                repeat_tol=repeat_tol)
                 stage_status[st] = stage_status.get(st, 0) + 1
+                if progress is not None:
+                    progress(s + 1, S, f"sweep {iterations}")
                 U[s] = up + qerr[s]
                 for i, x in enumerate(xs):
                     new_x[i].append(x)
