@@ -305,6 +305,44 @@ class _Matrix:
         return np.bincount(self.indices, weights=w, minlength=self.shape[1])
 
 
+_HIGHS: list[Any] = []
+
+
+def _quiet_highs() -> Any:
+    """The process's HiGHS instance, created with its start-up banner kept off standard output.
+
+    HiGHS prints a banner from C++ when an instance is created, before any option can silence
+    it; on the CLI that would corrupt ``--format json`` output.  The file descriptor is redirected
+    to the null device while the one instance is created (C buffers flushed before restoring).
+    """
+    if _HIGHS:
+        return _HIGHS[0]
+    import ctypes
+    import os
+    import sys
+
+    import highspy
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        try:
+            ctypes.CDLL(None).fflush(None)
+        except (OSError, AttributeError):  # pragma: no cover - no C library to flush
+            pass
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+    _HIGHS.append(h)
+    return h
+
+
 class _LP:
     """A reusable HiGHS instance with status checks and a rounding-safe dual bound."""
 
@@ -312,9 +350,7 @@ class _LP:
         import highspy
 
         self._hs = highspy
-        self.h = highspy.Highs()
-        self.h.setOptionValue("output_flag", False)
-        self.h.setOptionValue("log_to_console", False)
+        self.h = _quiet_highs()
         self.h.setOptionValue("threads", 1)
         # tight tolerances keep the dual bound close to the optimum (it is sound regardless)
         self.h.setOptionValue("primal_feasibility_tolerance", 1e-10)
