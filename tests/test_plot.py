@@ -137,3 +137,16 @@ def test_claim_regions_draw_each_status():
     widths = sorted(round(p.get_width(), 9) for p in ax.patches)
     assert widths == [0.25, 1.0]  # the holding claim over [0, 1), the conditional one below its bound
     assert [t.get_text() for t in ax.get_yticklabels()] == ["a", "b", "c"]
+
+
+def test_plot_command_refuses_files_that_are_not_runs(tmp_path, capsys):
+    import json
+
+    game = tmp_path / "g.json"
+    game.write_text(json.dumps({"format": "teamgames.game/1"}))
+    assert main(["plot", str(game), "-o", str(tmp_path / "f.png")]) == 2
+    broken = tmp_path / "r.json"
+    broken.write_text(json.dumps({"format": "teamgames.run/1", "curve": {"steps": [1, 2]}}))
+    assert main(["plot", str(broken), "-o", str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "teamgames.run/1" in err[0] and "curve" in err[1]

@@ -60,7 +60,13 @@ def run(args: argparse.Namespace) -> int:
         from ..io import read_json_file
 
         data = [read_json_file(p, what="run") for p in runs]
-        figures["learning-curve"] = plot.learning_curves(data, labels=[Path(p).stem for p in runs])
+        for path, d in zip(runs, data, strict=True):
+            if not isinstance(d, dict) or d.get("format") != "teamgames.run/1":
+                raise FormatError(f"{path}: not a teamgames.run/1 file (a learning run) nor a sweep .csv")
+        try:
+            figures["learning-curve"] = plot.learning_curves(data, labels=[Path(p).stem for p in runs])
+        except ValueError as exc:  # a run file without a usable curve
+            raise FormatError(f"inputs: {exc}") from None
     else:
         if args.figure == "learning-curve":
             raise FormatError("--figure learning-curve: needs run JSON files, not sweep CSV files")
