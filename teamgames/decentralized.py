@@ -302,7 +302,7 @@ class _Matrix:
             w = np.abs(self.data) * np.abs(y)[self.row_of]
         else:
             w = self.data * y[self.row_of]
-        return np.bincount(self.indices, weights=w, minlength=self.shape[1])
+        return np.asarray(np.bincount(self.indices, weights=w, minlength=self.shape[1]), dtype=np.float64)
 
 
 _HIGHS: list[Any] = []
