@@ -1162,6 +1162,20 @@ class _StageCache:
         return _float_below(ex), upper, xs, ex, status
 
 
+def _improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]]
+                   ) -> tuple[tuple[Fraction, ...], ...]:
+    """Exact strategies at least as good as ``incumbent`` on ``Qt`` (alternating best responses).
+
+    The policy-improvement step of an uncertified sweep: starting at the current policy's
+    strategies, the value never decreases, which is all policy iteration needs.
+    """
+    primal = _Primal(Qt)
+    primal.local_search([np.asarray(x, dtype=np.float64) for x in incumbent], rounds=10)
+    best = primal.best if primal.best is not None else list(incumbent)
+    xs, _ = _exact_strategies(Qt, best, 10**6, 0.0)
+    return xs
+
+
 class _OutOfTime(Exception):
     """Raised inside the outer loop when the time limit is reached before a stage solve."""
 
@@ -1281,16 +1295,24 @@ def solve_decentralized(
     lower, ex_vals, ex_val = _policy_lower(game, policy, use_exact)
     best = (policy, lower, ex_vals, ex_val)
     V = lower.copy()
-    values_upper = np.full(S, _INF)
+    r_max = float(game.reward_matrix.max())
+    # a trivial sound start: no policy earns more than r_max per step (rows may end the game)
+    values_upper = np.full(S, r_max / (1.0 - gamma) if r_max >= 0 else r_max)
     status = "iteration_limit"
     iterations = 0
     stage_tol = max(stage_target, 1e-4 * max(1.0, game.reward_range))
     stage_status: dict[str, int] = {}
+    certify = False
+    sweeps = {"improve": 0, "certify": 0}
+    trace: list[dict[str, Any]] = []
     while iterations < max_iter:
         if time.perf_counter() > deadline:
             status = "time_limit"
             break
         iterations += 1
+        if not certify and (iterations == max_iter or time.perf_counter() - t0 > 0.5 * (deadline - t0)):
+            certify = True  # leave a certified sweep for the end
+            stage_tol = stage_target
         Q = game.q_values(V)
         qerr = _q_rounding_error(game, V)
         spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
@@ -1298,41 +1320,53 @@ def solve_decentralized(
         margs = [np.array(m, dtype=np.float64) for m in policy.marginals]
         U = np.empty(S)
         new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in dims]
+        sweeps["certify" if certify else "improve"] += 1
         try:
             for s in range(S):
-                _, up, xs, _, st = cache.solve(Q[s], abs_tol=stage_tol,
-                                               incumbent=[m[s] for m in margs], deadline=deadline,
-                                               repeat_tol=repeat_tol)
-                stage_status[st] = stage_status.get(st, 0) + 1
+                inc = [m[s] for m in margs]
+                if certify:
+                    _, up, xs, _, st = cache.solve(Q[s], abs_tol=stage_tol, incumbent=inc,
+                                                   deadline=deadline, repeat_tol=repeat_tol)
+                    stage_status[st] = stage_status.get(st, 0) + 1
+                    U[s] = up + qerr[s]
+                else:
+                    xs = _improve_stage(Q[s].reshape(*dims, -1), inc)
                 if progress is not None:
                     progress(s + 1, S, f"sweep {iterations}")
-                U[s] = up + qerr[s]
                 for i, x in enumerate(xs):
                     new_x[i].append(x)
         except _OutOfTime:
             status = "time_limit"
             break
-        delta = max(0.0, float(np.max(U - V)))
-        bound = U + gamma * delta / (1.0 - gamma)
-        bound += 4 * _EPS * (np.abs(U) + gamma * delta / (1.0 - gamma))
-        values_upper = np.minimum(values_upper, bound)
+        if certify:
+            delta = max(0.0, float(np.max(U - V)))
+            bound = U + gamma * delta / (1.0 - gamma)
+            bound += 4 * _EPS * (np.abs(U) + gamma * delta / (1.0 - gamma))
+            values_upper = np.minimum(values_upper, bound)
         policy = ProductPolicy.from_arrays([np.array(x, dtype=object) for x in new_x])
         previous = lower
         lower, ex_vals, ex_val = _policy_lower(game, policy, use_exact)
         improvement = max(0.0, float(np.max(lower - previous)))
+        trace.append({"sweep": iterations, "certified": certify, "lower": float(game.initial @ lower),
+                      "upper": float(game.initial @ values_upper),
+                      "seconds": time.perf_counter() - t0})
         if float(game.initial @ lower) >= float(game.initial @ best[1]):
             best = (policy, lower, ex_vals, ex_val)
         V = lower.copy()
-        gap = float(np.max(values_upper - best[1]))
-        if gap <= eps_abs:
+        if float(np.max(values_upper - best[1])) <= eps_abs:
             status = "optimal"
             break
         if time.perf_counter() > deadline:
             status = "time_limit"
             break
-        # tighten the stages as the policy settles: once an improvement step gains little, the
-        # remaining gap is the stages' own, and the next sweep solves them to the target
-        stage_tol = max(stage_target, min(stage_tol, 0.1 * improvement * (1.0 - gamma)))
+        if certify:
+            # tighten the stages as the policy settles: once an improvement step gains little,
+            # the remaining gap is the stages' own, and the next sweep solves them to the target
+            stage_tol = max(stage_target, min(stage_tol, 0.1 * improvement * (1.0 - gamma)))
+        elif improvement <= 0.1 * eps_abs:
+            # local improvement has stalled: certify at the target (and improve globally)
+            certify = True
+            stage_tol = stage_target
     policy, lower, ex_vals, ex_val = best
     values_upper = np.maximum(values_upper, lower)
     lo = float(game.initial @ lower)
@@ -1357,6 +1391,6 @@ def solve_decentralized(
         exact=ex_val,
         exact_values=ex_vals,
         info={"stage_solves": cache.solves, "stage_cache_hits": cache.hits, "nodes": cache.nodes,
-              "stage_status": stage_status, "tol_abs": eps_abs},
+              "stage_status": stage_status, "sweeps": sweeps, "tol_abs": eps_abs, "trace": trace},
     )
 
