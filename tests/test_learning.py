@@ -104,6 +104,10 @@ def test_export_round_trips_and_cli_evaluate_agrees(tmp_path, capsys) -> None:  
     assert pol.kind == "signal"
     np.testing.assert_array_equal(pol.joint(), res.policy.joint())
     assert worst_case_value(g, pol).value == res.value
+    # the export is exact (level probabilities 1/K): the rational worst case agrees with the float one
+    ex = worst_case_value(g, pol, exact=True).exact
+    assert ex is not None and abs(float(ex) - res.value) < 1e-12
+    assert ex <= E_COR
     path = tmp_path / "run.json"
     path.write_text(json.dumps(obj))
     args = ["evaluate", "--family", "prop1", "--m", "2", "--n", "3", "--gamma", "1/2", str(path),

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 import time
+from fractions import Fraction
 from typing import Any, Callable
 
 import numpy as np
@@ -82,11 +83,12 @@ def greedy_signal_policy(Q: list[NDArray[np.float64]], team_actions: tuple[int, 
     """The members' greedy policies ``mu_i(s, z) = argmax_a Q_i(s, z, a)`` as a SignalPolicy.
 
     ``Q`` holds one table ``(S, K, m_i)`` per member (with the MI term: ``Q_i + lambda_t b_i``).
-    Level probabilities are ``1 / K`` each.
+    Level probabilities are exactly ``Fraction(1, K)`` each, so the policy of an exact game can be
+    evaluated in exact arithmetic (``teamgames evaluate --exact``).
     """
     K = Q[0].shape[1]
     acts = np.stack([np.argmax(q, axis=2) for q in Q], axis=2)
-    return SignalPolicy.from_arrays(np.full(K, 1.0 / K), acts, team_actions)
+    return SignalPolicy.from_arrays([Fraction(1, K)] * K, acts, team_actions)
 
 
 def apply_mistakes(actions: NDArray[np.int64], worst: NDArray[np.int64], mistakes: MistakeModel,
