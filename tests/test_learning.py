@@ -218,6 +218,13 @@ def test_cli_learn_reaches_e_cor_and_writes_a_policy(tmp_path, capsys) -> None: 
     capsys.readouterr()
 
 
+@pytest.mark.parametrize("kw", [{"alpha": 0.0}, {"epsilon": (1.5, 0.1)}, {"signal": 0}, {"mi": -1.0},
+                                {"steps": 0}, {"adversary": "oracle"}, {"refresh": 0}])
+def test_train_q_refuses_bad_options(kw) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(PolicyValidationError):
+        train_q(_prop1(), **kw)
+
+
 def test_cli_learn_bad_input_exits_2() -> None:
     base = ["learn", "--family", "prop1", "--m", "2", "--n", "3", "--steps", "10"]
     assert main(base + ["--adversary", "mistake-fixed", "--mistake-member", "5"]) == 2

@@ -128,6 +128,8 @@ def train_pg(
     """
     if int(iterations) < 1:
         raise PolicyValidationError(f"iterations: expected an integer >= 1, got {iterations!r}")
+    if int(eval_points) < 1:
+        raise PolicyValidationError(f"eval_points: expected an integer >= 1, got {eval_points!r}")
     if not step_size > 0:
         raise PolicyValidationError(f"step_size: expected a positive number, got {step_size!r}")
     if seed is None and isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):

@@ -221,6 +221,14 @@ def train_q(
         raise PolicyValidationError(f"mi: expected a number >= 0, got {mi!r}")
     if int(steps) < 1 or int(n_envs) < 1:
         raise PolicyValidationError("steps and n_envs must be at least 1")
+    for name, v, lo_open in (("alpha", alpha, True), ("mi_rate", mi_rate, True),
+                             ("adversary_alpha", adversary_alpha, True),
+                             ("epsilon[0]", epsilon[0], False), ("epsilon[1]", epsilon[1], False),
+                             ("decay", decay, False), ("adversary_epsilon", adversary_epsilon, False)):
+        if not (math.isfinite(v) and (v > 0 if lo_open else v >= 0) and v <= 1):
+            raise PolicyValidationError(f"{name}: {v!r} is outside {'(0' if lo_open else '[0'}, 1]")
+    if int(refresh) < 1 or int(eval_points) < 1:
+        raise PolicyValidationError("refresh and eval_points must be at least 1")
     if mistakes is not None:
         mistakes.check_fits(game.n_members)
     if seed is None and isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
