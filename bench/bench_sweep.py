@@ -129,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         "mean_task_seconds": task_seconds / len(tasks),
         "cpu_count": os.cpu_count(),
         "load_average_before": LOAD_BEFORE,
+        "load_average_after": list(os.getloadavg()),
         "python": platform.python_version(),
         "machine": platform.machine(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -170,15 +171,19 @@ def _update_docs(result: dict, table: str) -> None:
         f"({result['mean_task_seconds']:.3f} s per task), three ways: serially, on local worker "
         f"processes (joblib), and on a Dask `LocalCluster` of worker processes reached through its "
         f"scheduler address. Measured {result['date']} on {result['cpu_count']} cores (1-minute load "
-        f"average {result['load_average_before'][0]:.1f} before the run), Python "
+        f"average {result['load_average_before'][0]:.1f} before the run"
+        + (f", {result['load_average_after'][0]:.1f} after" if result.get("load_average_after") else "")
+        + f"), Python "
         f"{result['python']}; the raw numbers are in `bench/results/bench_sweep.json`.",
         "",
         *md_rows,
         "",
-        *([f"The machine was shared with other jobs during the run (load average "
-           f"{result['load_average_before'][0]:.1f} on {result['cpu_count']} cores): the backends "
+        *([f"The machine was shared with other jobs during the run (load average up to "
+           f"{max(result.get('load_average_before', [0])[0], result.get('load_average_after', [0])[0]):.1f} "
+           f"on {result['cpu_count']} cores): the backends "
            "competed with those jobs for the cores, and the speed-ups reflect it.", ""]
-          if result.get("load_average_before") and result["load_average_before"][0] > result["cpu_count"]
+          if max(result.get("load_average_before", [0])[0], result.get("load_average_after", [0])[0])
+          > result["cpu_count"]
           else []),
         f"Wall times are the best of {len(result['runs'][0]['all_seconds'])} interleaved repeats; the "
         "speed-up is the serial wall time over the backend's; the backends are checked to produce the "
