@@ -1,0 +1,339 @@
+"""The decentralized solver, checked by closed forms, brute force, a second algorithm and invariances."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import time
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import teamgames as tg
+import teamgames.decentralized as dec
+from teamgames.correlated import solve_correlated, solve_stage_correlated
+from teamgames.errors import GameValidationError
+from teamgames.evaluate import worst_case_value
+from teamgames.policy import ProductPolicy
+
+
+def agreement(m: int, T: int) -> np.ndarray:
+    """The paper's agreement stage: payoff 1 iff every member plays the adversary's action."""
+    Q = np.zeros([m] * T + [m])
+    for b in range(m):
+        Q[(b,) * (T + 1)] = 1.0
+    return Q
+
+
+def chain_dec_value(m: int, n: int, k: int, g: Fraction) -> Fraction:
+    """E_dec of the chain, derived on paper.
+
+    Under independent play the members all play the adversary's action with probability
+    ``prod_i x_i(b)``; by AM-GM ``min_b prod_i x_i(b) <= prod_i (prod_b x_i(b))^(1/m) <= m^-(n-1)``,
+    with equality at uniform play, so each stage's agreement probability is at most
+    ``q = m^-(n-1)`` whatever the adversary does, and the adversary cannot lower it below ``q``
+    against uniform play.  As in the correlated case ``V_k = q / (1 - (1 - q) g)`` and
+    ``V_1 = g^(k-1) q^k / (1 - (1 - q) g)^k``.
+    """
+    q = Fraction(1, m ** (n - 1))
+    return g ** (k - 1) * q**k / (1 - (1 - q) * g) ** k
+
+
+def random_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int) -> np.ndarray:
+    """Random payoffs with a coordination bonus on the diagonal joint actions."""
+    Q = rng.uniform(0, 1, size=(*dims, B))
+    for c in range(min(*dims, B)):
+        Q[(c,) * len(dims) + (c,)] += 1.5
+    return Q
+
+
+# ============================================================================ stage solver
+@pytest.mark.parametrize("m,T", [(2, 2), (3, 2), (4, 2), (2, 3), (2, 4), (3, 3)])
+def test_agreement_stage_closed_form(m, T):
+    sol = dec.solve_stage_decentralized(agreement(m, T), tol=1e-6 if T == 3 and m == 3 else 1e-7)
+    v = Fraction(1, m**T)
+    assert sol.status == "optimal"
+    assert sol.lower <= float(v) <= sol.upper
+    assert sol.upper - sol.lower <= (1e-6 if T == 3 and m == 3 else 1e-7)
+    # the root relaxation is the correlated value 1/m: the tree, not the root, proves m^-T
+    assert sol.info["root_bound"] >= 1 / m - 1e-9
+    assert sol.exact_lower == v
+
+
+def test_team_of_one_is_the_matrix_game():
+    rng = np.random.default_rng(3)
+    for _ in range(8):
+        R = rng.normal(size=(int(rng.integers(1, 6)), int(rng.integers(1, 6))))
+        sol = dec.solve_stage_decentralized(R, tol=1e-9)
+        ref = solve_stage_correlated(R)
+        assert sol.nodes == 1 and sol.status == "optimal"
+        assert sol.lower <= ref.upper + 1e-12 and ref.lower <= sol.upper + 1e-12
+        assert abs(sol.lower - ref.value) <= 1e-8
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10**6), st.sampled_from([(2, 2), (2, 3), (3, 2), (2, 2, 2), (3, 3), (2, 2, 3)]),
+       st.integers(1, 4))
+def test_stage_below_correlated_and_certified(seed, dims, B):
+    Q = random_stage(np.random.default_rng(seed), dims, B)
+    sol = dec.solve_stage_decentralized(Q, tol=1e-7)
+    ref = solve_stage_correlated(Q.reshape(-1, B))
+    assert sol.status == "optimal"
+    assert sol.upper - sol.lower <= 1e-7 * max(1.0, float(Q.max() - Q.min()))
+    assert sol.lower <= ref.upper + 1e-12                      # E_dec <= E_cor
+    # the strategies are exact distributions and their value is what lower says
+    for x, m in zip(sol.exact_strategies, dims, strict=True):
+        assert len(x) == m and sum(x) == 1 and min(x) >= 0
+    assert abs(dec.stage_value(Q, sol.strategies) - sol.lower) <= 1e-12
+    assert float(sol.exact_lower) >= sol.lower
+
+
+def _grid_max(Q: np.ndarray, steps: int) -> float:
+    """max over a grid of two 2-action members of min_b (brute force, vectorized)."""
+    p = np.linspace(0, 1, steps + 1)
+    x1 = np.stack([p, 1 - p], axis=1)          # (G, 2)
+    vals = np.einsum("ga,hc,acb->ghb", x1, x1, Q)
+    return float(vals.min(axis=2).max())
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 4))
+def test_brute_force_grid_two_by_two(seed, B):
+    rng = np.random.default_rng(seed)
+    Q = rng.uniform(-1, 1, size=(2, 2, B))
+    sol = dec.solve_stage_decentralized(Q, tol=1e-8)
+    steps = 400
+    grid = _grid_max(Q, steps)
+    # no grid point beats the certified upper bound ...
+    assert grid <= sol.upper + 1e-12
+    # ... and the optimum is within the grid's resolution of it: moving x_i by h in l1 changes each
+    # payoff by at most (range / 2) * h per member
+    slack = float(Q.max() - Q.min()) / 2 * (2 * 2.0 / steps)
+    assert sol.lower <= grid + slack
+    assert sol.lower >= grid - 1e-9 - 1e-8 * max(1.0, float(Q.max() - Q.min()))
+
+
+def test_heterogeneous_action_counts_by_grid():
+    rng = np.random.default_rng(11)
+    Q = random_stage(rng, (2, 3), 3)
+    sol = dec.solve_stage_decentralized(Q, tol=1e-8)
+    steps = 60
+    p = np.linspace(0, 1, steps + 1)
+    x1 = np.stack([p, 1 - p], axis=1)
+    x2 = np.array([(a / steps, b / steps, 1 - (a + b) / steps)
+                   for a in range(steps + 1) for b in range(steps + 1 - a)])
+    grid = float(np.einsum("ga,hc,acb->ghb", x1, x2, Q).min(axis=2).max())
+    assert grid <= sol.upper + 1e-12
+    assert sol.lower <= grid + float(Q.max() - Q.min()) / 2 * (2 * 2.0 / steps)
+    # three members with 3, 2, 2 actions: flat input with explicit team_actions
+    Q3 = random_stage(rng, (3, 2, 2), 2)
+    sol3 = dec.solve_stage_decentralized(Q3.reshape(12, 2), (3, 2, 2), tol=1e-7)
+    assert sol3.status == "optimal" and [len(x) for x in sol3.strategies] == [3, 2, 2]
+    assert sol3.lower <= solve_stage_correlated(Q3.reshape(12, 2)).upper + 1e-12
+
+
+def test_relabelling_and_affine_invariance():
+    rng = np.random.default_rng(5)
+    Q = random_stage(rng, (3, 2, 2), 3)
+    base = dec.solve_stage_decentralized(Q, tol=1e-8)
+    variants = [
+        Q[[2, 0, 1]][:, [1, 0]],                        # relabel members' actions
+        np.transpose(Q, (1, 0, 2, 3)),                  # swap members 1 and 2
+        np.transpose(Q, (2, 1, 0, 3))[..., [2, 0, 1]],  # swap members 1 and 3, relabel adversary
+    ]
+    for V in variants:
+        s = dec.solve_stage_decentralized(V, tol=1e-8)
+        assert s.lower <= base.upper and base.lower <= s.upper
+    a, c = 2.5, -0.75
+    s = dec.solve_stage_decentralized(a * Q + c, tol=1e-8)
+    assert s.lower <= a * base.upper + c + 1e-12 and a * base.lower + c <= s.upper + 1e-12
+
+
+def test_symmetry_orders_keep_the_optimum():
+    # all members' actions symmetric: the orders hold at uniform play, the optimum
+    orders = dec._symmetry_orders(agreement(3, 3))
+    assert orders
+    u = [np.full(3, 1 / 3)] * 3
+    for (i, a), (k, c) in orders:
+        assert u[i][a] >= u[k][c]
+    # a payoff without symmetry gets no orders
+    assert dec._symmetry_orders(random_stage(np.random.default_rng(0), (3, 3), 3)) == []
+
+
+def test_safe_dual_bound_is_valid_for_any_multipliers():
+    # weak duality holds for every y: the bound never falls below the value of a feasible point
+    rng = np.random.default_rng(2)
+    Q = random_stage(rng, (2, 2), 2)
+    relax = dec._Relaxation(Q)
+    lows = [np.array([0.2, 0.0]), np.array([0.0, 0.3])]
+    ups = [np.array([1.0, 0.8]), np.array([0.7, 1.0])]
+    lp = relax.build(lows, ups)
+    x1, x2 = np.array([0.5, 0.5]), np.array([0.4, 0.6])
+    v = float(np.einsum("a,c,acb->b", x1, x2, Q).min())
+    for _ in range(20):
+        y = rng.normal(size=lp["A"].shape[0]) * rng.choice([1e-3, 1.0, 10.0])
+        assert dec._safe_dual_bound(y=y, **lp) >= v
+
+
+def test_stage_time_and_node_limits_are_reported():
+    t = time.perf_counter()
+    sol = dec.solve_stage_decentralized(agreement(3, 3), tol=1e-13, time_limit=0.3)
+    assert time.perf_counter() - t < 2.0
+    assert sol.status == "time_limit"
+    assert sol.lower <= 1 / 27 <= sol.upper and sol.gap > 0
+    sol = dec.solve_stage_decentralized(agreement(2, 3), tol=1e-13, max_nodes=5)
+    assert sol.status == "iteration_limit" and sol.nodes <= 7
+    assert sol.lower <= 1 / 8 <= sol.upper
+
+
+@pytest.mark.parametrize("bad,kw,match", [
+    ([[np.nan, 1.0]], {}, "Q"),
+    (np.zeros((2, 3, 2)), {"team_actions": (3, 3)}, "team_actions"),
+    (np.zeros((4,)), {}, "shape"),
+    (np.zeros((2, 2, 2)), {"tol": 0.0}, "tol"),
+    (np.zeros((2, 2, 2)), {"time_limit": -1.0}, "time_limit"),
+    (np.zeros((2, 2, 2)), {"incumbent": [[1.0, 0.0]]}, "incumbent"),
+])
+def test_stage_rejects_bad_input(bad, kw, match):
+    with pytest.raises(GameValidationError, match=match):
+        dec.solve_stage_decentralized(bad, **kw)
+
+
+# ============================================================================ stochastic solver
+@pytest.mark.parametrize("m,n,k,g", [
+    (1, 3, 2, Fraction(1, 2)), (2, 2, 1, Fraction(1, 2)), (2, 3, 2, Fraction(9, 10)),
+    (2, 3, 4, Fraction(99, 100)), (3, 3, 3, Fraction(4, 5)), (2, 4, 3, Fraction(4, 5)),
+    (4, 3, 2, Fraction(3, 4)), (3, 2, 3, Fraction(1, 3)), (2, 5, 2, Fraction(7, 8)),
+    (3, 4, 5, Fraction(9, 10)), (2, 2, 6, Fraction(0)),
+])
+def test_chain_decentralized_closed_form(m, n, k, g):
+    res = dec.solve_decentralized(tg.chain(m, n, k, g))
+    v = chain_dec_value(m, n, k, g)
+    assert res.status == "optimal"
+    assert res.lower <= float(v) <= res.upper
+    assert res.upper - res.lower <= 1e-7
+    assert res.exact == v                              # the returned policy attains it exactly
+    for i in range(k):                                 # state S_i is the chain with k - i + 1 states
+        assert res.values_lower[i] <= float(chain_dec_value(m, n, k - i, g)) <= res.values_upper[i]
+
+
+def test_returned_policy_is_a_valid_product_policy_attaining_lower():
+    game = tg.random_game(6, [2, 3], 2, gamma=0.8, rng=4)
+    res = dec.solve_decentralized(game, tol=1e-7)
+    pol = res.team_policy
+    assert isinstance(pol, ProductPolicy) and pol.team_actions == (2, 3)
+    assert pol.exact_marginals is not None
+    for m in pol.exact_marginals:
+        for row in m:
+            assert sum(row) == 1 and min(row) >= 0
+    wc = worst_case_value(game, pol)                   # an independent re-evaluation
+    assert np.all(res.values_lower <= wc.values + 1e-12)
+    assert abs(float(game.initial @ wc.values) - res.lower) <= 1e-9
+    assert np.all(res.values_lower <= res.values_upper)
+    assert res.adversary_policy is None and res.equilibrium == "decentralized"
+
+
+@pytest.mark.parametrize("seed,team,adv,gamma", [
+    (0, [2, 2], 2, 0.9), (1, [3, 2], 3, 0.8), (2, [2, 2, 2], 2, 0.5), (3, [3], 3, 0.9), (4, [2], 4, 0.7),
+])
+def test_decentralized_below_correlated(seed, team, adv, gamma):
+    game = tg.random_game(5, team, adv, gamma=gamma, rng=seed, end_probability=0.05)
+    d = dec.solve_decentralized(game, tol=1e-7)
+    c = solve_correlated(game, tol=1e-9)
+    assert d.status == "optimal" and c.status == "optimal"
+    assert np.all(d.values_lower <= c.values_upper + 1e-12)     # E_dec <= E_cor per state
+    if len(team) == 1:                                         # a team of one: E_dec = E_cor
+        assert np.all(c.values_lower <= d.values_upper + 1e-12)
+        assert abs(d.lower - c.lower) <= 2e-7
+
+
+def _permute_game(game: tg.TeamGame, states: list[int], member_perm: list[int]) -> tg.TeamGame:
+    """The same game with states renamed by ``states`` (new s = old states[s]) and members permuted."""
+    T = game.n_members
+    R = game.reward_tensor()[states]
+    P = game.transition_dense()[states][..., states]
+    R = np.transpose(R, [0, *(1 + p for p in member_perm), T + 1])
+    P = np.transpose(P, [0, *(1 + p for p in member_perm), T + 1, T + 2])
+    return tg.TeamGame.from_arrays(reward=R, transition=P, discount=game.discount,
+                                   initial=game.initial[states])
+
+
+def test_stochastic_relabelling_invariance():
+    game = tg.random_game(4, [2, 3], 2, gamma=0.8, rng=9)
+    base = dec.solve_decentralized(game, tol=1e-7)
+    perm = [2, 0, 3, 1]
+    other = dec.solve_decentralized(_permute_game(game, perm, [1, 0]), tol=1e-7)
+    assert np.all(other.values_lower <= base.values_upper[perm] + 1e-12)
+    assert np.all(base.values_lower[perm] <= other.values_upper + 1e-12)
+
+
+def test_affine_rewards_move_the_value_affinely():
+    game = tg.random_game(3, [2, 2], 2, gamma=0.5, rng=1)
+    a, c = 3.0, 1.0
+    base = dec.solve_decentralized(game, tol=1e-8)
+    moved = dec.solve_decentralized(game.replace(reward=a * game.reward_tensor() + c), tol=1e-8)
+    shift = c / (1 - game.discount)
+    assert moved.lower <= a * base.upper + shift + 1e-9 and a * base.lower + shift <= moved.upper + 1e-9
+
+
+def test_stochastic_time_limit_is_honoured_and_sound():
+    game = tg.chain(3, 4, 5, Fraction(9, 10))
+    t = time.perf_counter()
+    res = dec.solve_decentralized(game, tol=1e-12, time_limit=0.3)
+    assert time.perf_counter() - t < 3.0
+    assert res.status == "time_limit"
+    v = float(chain_dec_value(3, 4, 5, Fraction(9, 10)))
+    assert res.lower <= v <= res.upper
+
+
+def test_stochastic_rejects_bad_options():
+    game = tg.chain(2, 3, 2, "1/2")
+    with pytest.raises(GameValidationError, match="tol"):
+        dec.solve_decentralized(game, tol=-1.0)
+    with pytest.raises(GameValidationError, match="time_limit"):
+        dec.solve_decentralized(game, time_limit=0)
+    with pytest.raises(GameValidationError, match="exact"):
+        dec.solve_decentralized(tg.random_game(2, [2], 2, rng=0), exact=True)
+
+
+# ============================================================================ CLI
+def test_cli_both_reports_certified_intervals(capsys):
+    from teamgames.cli import main
+
+    code = main(["solve", "--family", "chain", "--m", "2", "--n", "3", "--k", "3", "--gamma", "4/5",
+                 "--equilibrium", "both", "--format", "json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    data = json.loads(out.out)
+    d = data["decentralized"]
+    v = chain_dec_value(2, 3, 3, Fraction(4, 5))
+    assert d["lower"] <= float(v) <= d["upper"] and d["exact"] == str(v)
+    assert d["team_policy"]["kind"] == "product"
+    assert data["ratio"]["lower"] <= data["ratio"]["upper"]
+    for key in ("value", "lower", "upper", "gap", "values", "status", "seconds"):
+        assert key in d and key in data["correlated"]
+
+
+def test_cli_time_limit_reaches_the_solver(capsys):
+    from teamgames.cli import main
+
+    code = main(["solve", "--family", "chain", "--m", "3", "--n", "4", "--k", "5", "--gamma", "9/10",
+                 "--equilibrium", "decentralized", "--tol", "1e-13", "--time-limit", "0.3",
+                 "--format", "json", "--no-policy"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    data = json.loads(out.out)
+    assert data["status"] == "time_limit"
+    assert data["lower"] <= float(chain_dec_value(3, 4, 5, Fraction(9, 10))) <= data["upper"]
+
+
+def test_every_pure_profile_is_below_the_upper_bound():
+    # a second brute force: the pure profiles of a 3-member team never beat the certified upper
+    rng = np.random.default_rng(8)
+    Q = random_stage(rng, (2, 2, 2), 3)
+    sol = dec.solve_stage_decentralized(Q, tol=1e-8)
+    for a in itertools.product(range(2), repeat=3):
+        assert float(Q[a].min()) <= sol.upper + 1e-12
