@@ -329,3 +329,30 @@ def test_sweep_command_on_a_dask_scheduler_solves_real_games(tmp_path, capsys):
     # Proposition 1's game: E_cor = gamma (1/m)^2 / (1 - (1 - 1/m) gamma)^2, by hand
     got = {r["gamma_text"]: r["cor_value"] for r in read_sweep(cfg.with_suffix(".csv"))}
     assert got == pytest.approx({"1/2": 2 / 9, "9/10": 90 / 121}, abs=1e-7)
+
+
+def test_killed_cli_sweep_of_real_solves_resumes(tmp_path):
+    cfg = tmp_path / "real.toml"
+    cfg.write_text('solvers = ["correlated", "decentralized"]\ntime_limit = 20\n[[random]]\nstates = 2\n'
+                   'team_actions = [2, 2]\nadversary_actions = 2\nseeds = 12\n')
+    out = tmp_path / "real.csv"
+    cmd = [sys.executable, "-m", "teamgames.cli", "sweep", str(cfg), "-j", "2"]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(cmd, start_new_session=True, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if out.exists() and out.read_text().count("\n") >= 3:  # the header and two rows
+                break
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    first = _csv_ids(out)
+    assert 2 <= len(first) < 12, "the kill must land mid-sweep"
+    subprocess.run(cmd, check=True, timeout=300, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ids = _csv_ids(out)
+    assert len(ids) == len(set(ids)) == 12 and ids[: len(first)] == first
+    rows = read_sweep(out)
+    assert all(not r["error"] and r["dec_upper"] <= r["cor_upper"] + 1e-6 for r in rows)  # E_dec <= E_cor
