@@ -14,7 +14,7 @@ Run from the repository root::
    * ``GV``  -- with the signal ``z`` (``K`` levels), no MI term;
    * ``GM``  -- with the signal and the MI term, ``lambda_I = 0.1``;
    * ``GM-raw`` -- the same with the raw, unnormalized MI weight (``normalize_mi=False``);
-   * ``GM-learn`` -- GM trained against the tabular learning adversary instead;
+   * ``GV-learn``, ``GM-learn`` -- GV and GM trained against the tabular learning adversary;
    * ``PG``  -- independent policy gradient against the exact best response (IPGmax), no signal;
 
    Q-learners against the exact best-response adversary unless stated, 1,000,000 environment steps; PG 3000
@@ -54,7 +54,7 @@ DOCS = ROOT / "docs" / "learning.md"
 FIG2 = ROOT / "docs" / "figures" / "learning_fig2_eq2.png"
 FIG3 = ROOT / "docs" / "figures" / "learning_fig3_random.png"
 FIG_CURVES = ROOT / "docs" / "figures" / "learning_curves.png"
-LEARNERS = ("NP", "GV", "GM", "GM-raw", "GM-learn", "PG")
+LEARNERS = ("NP", "GV", "GM", "GM-raw", "GV-learn", "GM-learn", "PG")
 TRAIN_SECONDS_LIMIT = 30.0
 TARGET = 0.95
 
@@ -67,10 +67,10 @@ def _run_one(label: str, learner: str, seed: int, q_steps: int, pg_iters: int) -
     if learner == "PG":
         res = train_pg(eg.game, iterations=pg_iters, rng=seed)
     else:
-        K = 1 if learner == "NP" else eg.signal
+        K = 1 if learner == "NP" else eg.signal  # GV, GM and their variants use the signal
         res = train_q(eg.game, signal=K, mi=0.1 if learner.startswith("GM") else 0.0, steps=q_steps,
                       normalize_mi=learner != "GM-raw",
-                      adversary="learning" if learner == "GM-learn" else "best-response", rng=seed)
+                      adversary="learning" if learner.endswith("-learn") else "best-response", rng=seed)
     return {"game": label, "learner": learner, "seed": seed, "value": res.value,
             "seconds": res.seconds, "steps": res.steps,
             "curve_steps": res.curve_steps.tolist(), "curve_values": res.curve_values.tolist()}
@@ -150,7 +150,7 @@ def curves_figure(res: dict[str, Any], path: Path) -> None:
     axes = fig.subplots(2, len(games), squeeze=False)
     for col, g in enumerate(games):
         e = res["equilibria"][g]
-        for row, learners in enumerate((("NP", "GV", "GM", "GM-learn"), ("PG",))):
+        for row, learners in enumerate((("NP", "GV", "GM", "GV-learn", "GM-learn"), ("PG",))):
             runs = [r for r in res["runs"] if r["game"] == g and r["learner"] in learners]
             objs = [{"format": "teamgames.run/1", "e_cor": e["e_cor"], "e_dec": e["e_dec"],
                      "curve": {"steps": r["curve_steps"], "worst_case_value": r["curve_values"]}}
