@@ -40,8 +40,15 @@ a linear program and equals the correlated value.
   ``min_b sum_a prod_i x_i(a_i) Q(a, b)`` is evaluated in exact rational arithmetic: ``lower`` is that
   number, rounded down.
 * **Search.**  Best-bound node selection; branching on the member-action ``(i, a_i)`` whose product
-  constraint the relaxation violates most, at the relaxation's value (kept inside the middle half
-  of the edge); boxes are tightened against the simplex (``u_i(a) <= 1 - sum_{a' != a} l_i(a')``).
+  constraint the relaxation violates most, at the incumbent's coordinate when it lies inside the
+  edge (the incumbent becomes a vertex of the children, where McCormick envelopes are exact) or
+  else at the relaxation's value (kept inside the middle half of the edge); boxes are tightened
+  against the simplex (``u_i(a) <= 1 - sum_{a' != a} l_i(a')``).  Each node's LP starts from its
+  parent's basis.
+* **Symmetry.**  When relabelling every member's actions by one permutation, or permuting the
+  members, leaves ``Q`` unchanged up to the order of its adversary columns (tested on generators),
+  the search is restricted to one point per orbit by linear orders on the strategies (see
+  :func:`_symmetry_orders`); the paper's agreement stage has both symmetries.
   The solve ends when ``upper - lower <= tol * max(1, max Q - min Q)`` (status ``"optimal"``), or at
   the time or node limit with the gap reached.
 
@@ -72,12 +79,14 @@ so ``V* <= T^k W <= W``; applying ``T`` once more, ``V* = T V* <= T W <= U + gam
 ``V*(s) <= U(s) + gamma delta / (1 - gamma)`` componentwise.  **Lower bound.**  The returned policy's
 own certified worst-case value (exact in rationals for exact games).
 
-The outer loop is policy iteration for the team (Hoffman & Karp 1966): solve the stage problems at
-``V_k = V_{pi_k}`` (warm-started at ``pi_k``), take the greedy product policy ``pi_{k+1}``, evaluate
-it exactly, repeat.  ``T_{pi_{k+1}} V_k = T V_k >= T_{pi_k} V_k = V_k`` gives ``V_{pi_{k+1}} >= V_k``
-(up to the stage tolerance), and the same stage solves yield the upper bound above, so every sweep
-is certified.  Stage tolerances start loose and tighten to ``tol (1 - gamma) / 2``, the level at
-which the upper bound meets the lower one.
+The outer loop is policy iteration for the team (Hoffman & Karp 1966).  Cheap sweeps first: in
+every state the current strategies are improved by alternating best responses at
+``Q_{V_k}``, ``V_k = V_{pi_k}``; since they start at ``pi_k(s)``, ``T_{pi_{k+1}} V_k >= T_{pi_k} V_k
+= V_k`` and hence ``V_{pi_{k+1}} >= V_k``.  When that stalls, certified sweeps: the stage problems
+are solved globally (warm-started at ``pi_k``) to ``tol (1 - gamma) / 2``, the level at which the
+upper bound above meets the lower one; their strategies are a global improvement step and their
+upper bounds certify the sweep.  Stages that are affine images of one another
+(``val(alpha Q + beta) = alpha val(Q) + beta``, ``alpha > 0``) are solved once.
 
 Why stationary Markov product policies.  The adversary observes the state and the whole history
 of *actions*, never the members' private randomness, and the members do not communicate.  Against
