@@ -126,6 +126,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -314,18 +315,20 @@ class _Matrix:
         return np.asarray(np.bincount(self.indices, weights=w, minlength=self.shape[1]), dtype=np.float64)
 
 
-_HIGHS: list[Any] = []
+_HIGHS = threading.local()
 
 
 def _quiet_highs() -> Any:
-    """The process's HiGHS instance, created with its start-up banner kept off standard output.
+    """This thread's HiGHS instance, created with its start-up banner kept off standard output.
 
     HiGHS prints a banner from C++ when an instance is created, before any option can silence
     it; on the CLI that would corrupt ``--format json`` output.  The file descriptor is redirected
-    to the null device while the one instance is created (C buffers flushed before restoring).
+    to the null device while the instance is created (C buffers flushed before restoring).  One
+    instance per thread is reused by every LP of that thread.
     """
-    if _HIGHS:
-        return _HIGHS[0]
+    h = getattr(_HIGHS, "instance", None)
+    if h is not None:
+        return h
     import ctypes
     import os
     import sys
@@ -348,7 +351,7 @@ def _quiet_highs() -> Any:
         os.dup2(saved, 1)
         os.close(saved)
         os.close(null)
-    _HIGHS.append(h)
+    _HIGHS.instance = h
     return h
 
 
