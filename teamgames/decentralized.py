@@ -567,7 +567,7 @@ class _Relaxation:
         for S in [*subsets, full]:
             if len(S) < 2:
                 continue
-            for i in (S[:1] if len(S) == 2 else (S[-1:] if len(S) == T else S)):
+            for i in (S[:1] if len(S) == 2 else (S[-1:] if len(S) >= 3 else S)):
                 rest = tuple(k for k in S if k != i)
                 aS = self.acts[S]
                 pos_i = S.index(i)
