@@ -80,6 +80,28 @@ class _SpyAdversary(BestResponseAdversary):
         return super().act(states, rng, explore=explore)
 
 
+@pytest.mark.parametrize("ties", ["uniform", "pure"])
+def test_best_response_models_are_best_responses(ties: str) -> None:
+    from teamgames.evaluate import policy_pair_value
+
+    g = tg.random_game(4, [2, 2], 3, rng=3, end_probability=0.1)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        pol = tg.ProductPolicy.from_arrays([rng.dirichlet(np.ones(2), size=4) for _ in range(2)])
+        adv = BestResponseAdversary(g, ties=ties)
+        adv.refresh(pol.joint())
+        if ties == "pure":
+            assert set(np.unique(adv.mix).tolist()) <= {0.0, 1.0}
+        # against the adversary model's play the team gets exactly its worst-case value
+        pair = policy_pair_value(g, pol, tg.AdversaryPolicy.from_array(adv.mix)).value
+        assert pair == pytest.approx(worst_case_value(g, pol).value, abs=1e-10)
+    # a symmetric team policy in prop1 ties both adversary actions: "uniform" mixes them, "pure"
+    # picks one
+    u = BestResponseAdversary(_prop1(), ties=ties)
+    u.refresh(tg.uniform_product_policy(_prop1()).joint())
+    np.testing.assert_allclose(u.mix.max(axis=1), 0.5 if ties == "uniform" else 1.0)
+
+
 def test_signal_never_reaches_the_adversary() -> None:
     g = tg.chain(2, 3, 3, "9/10")
     spy = _SpyAdversary(g)

@@ -5,7 +5,8 @@ Learners (``--learner``): ``q`` -- independent epsilon-greedy Q-learning on ``Q_
 ``pg`` -- independent policy gradient against the exact best response (IPGmax), no signal.
 
 Training opposition (``--adversary``): ``best-response`` (exact best response to the team's current
-policy), ``learning`` (tabular Q-learning adversary), and the paper's mistake models, which keep the
+policy, tied optimal actions mixed uniformly), ``best-response-pure`` (the deterministic best
+response), ``learning`` (tabular Q-learning adversary), and the paper's mistake models, which keep the
 best-responding adversary and add a team member's mistakes with probability ``--mistake-rate``:
 ``mistake-fixed`` (Eq. 2, member ``--mistake-member`` plays its argmin-Q action),
 ``mistake-random`` (Eq. 2, a uniformly random member each step) and ``random`` (member
@@ -35,7 +36,8 @@ from ._common import add_format_option, add_game_source, emit
 
 __all__ = ["add_parser", "run"]
 
-_ADVERSARIES = ("best-response", "learning", "mistake-fixed", "mistake-random", "random")
+_ADVERSARIES = ("best-response", "best-response-pure", "learning", "mistake-fixed", "mistake-random",
+                "random")
 
 
 def _member(text: str) -> int | None:

@@ -6,7 +6,8 @@ Adversaries see the state only -- never the team's signal ``z`` (their methods a
   current policy, the optimal policy of the adversary's MDP (:func:`teamgames.evaluate.adversary_mdp`
   solved by :func:`teamgames.evaluate.solve_mdp`, as in :func:`teamgames.evaluate.worst_case_value`).
   Where several actions are optimal it mixes them uniformly (every mixture of best responses is a
-  best response); the team's policy is re-read every ``refresh`` steps.
+  best response; ``best-response-pure`` plays the deterministic one instead); the team's policy is
+  re-read every ``refresh`` steps.
 * :class:`LearningAdversary` -- tabular epsilon-greedy Q-learning that minimizes the team's reward,
   ``Q(s, b) <- Q(s, b) + alpha [r + gamma min_b' Q(s', b') - Q(s, b)]`` (Watkins & Dayan 1992,
   with the sign of the reward reversed).
@@ -46,7 +47,7 @@ __all__ = [
 ]
 
 #: Names accepted by :func:`make_adversary`.
-ADVERSARIES = ("best-response", "learning", "uniform")
+ADVERSARIES = ("best-response", "best-response-pure", "learning", "uniform")
 
 
 class Adversary(Protocol):
@@ -98,15 +99,35 @@ def best_response_mix(game: TeamGame, team_joint: NDArray[np.float64], *, tol: f
 
 
 class BestResponseAdversary:
-    """An exact best response to the team's current policy (mixing tied optimal actions uniformly)."""
+    """An exact best response to the team's current policy.
 
-    def __init__(self, game: TeamGame) -> None:
+    Parameters
+    ----------
+    game
+        The game.
+    ties
+        ``"uniform"`` mixes tied optimal actions uniformly; ``"pure"`` plays the deterministic best
+        response that policy iteration returns (the one :func:`teamgames.evaluate.worst_case_value`
+        reports), which breaks ties by action order.
+    """
+
+    def __init__(self, game: TeamGame, *, ties: str = "uniform") -> None:
+        if ties not in ("uniform", "pure"):
+            raise PolicyValidationError(f"ties: {ties!r} is not 'uniform' or 'pure'")
         self.game = game
+        self.ties = ties
         self.mix = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
 
     def refresh(self, team_joint: NDArray[np.float64]) -> None:
         """Recompute the best response to ``team_joint`` ``(S, J)``."""
-        _, self.mix = best_response_mix(self.game, team_joint)
+        if self.ties == "uniform":
+            _, self.mix = best_response_mix(self.game, team_joint)
+            return
+        r, P = adversary_mdp(self.game, team_joint)
+        _, pol, _, _ = solve_mdp(r, P, self.game.discount, sense="min")
+        mix = np.zeros_like(self.mix)
+        mix[np.arange(pol.shape[0]), pol] = 1.0
+        self.mix = mix
 
     def act(self, states: NDArray[np.int64], rng: np.random.Generator, *, explore: float = 0.0
             ) -> NDArray[np.int64]:
@@ -184,6 +205,8 @@ def make_adversary(name: str, game: TeamGame, *, alpha: float = 0.1,
     """Build an adversary model by name (one of :data:`ADVERSARIES`)."""
     if name == "best-response":
         return BestResponseAdversary(game)
+    if name == "best-response-pure":
+        return BestResponseAdversary(game, ties="pure")
     if name == "learning":
         return LearningAdversary(game, alpha=alpha, rng=rng)
     if name == "uniform":
