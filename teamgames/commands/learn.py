@@ -95,7 +95,9 @@ def add_parser(sub: Any) -> None:
     """Register ``learn``."""
     p = sub.add_parser("learn", help="train a tabular team learner; measure it with the exact worst case",
                        description="Train team learners (with or without a shared signal z) and "
-                                   "measure every learned policy with the exact worst-case value.")
+                                   "measure every learned policy with the exact worst-case value. "
+                                   "--seed seeds the training run (and, with --family random, the "
+                                   "game); the same seed gives the same run.")
     add_game_source(p)
     p.add_argument("--learner", choices=("q", "q-mi", "pg"), default="q",
                    help="q: independent Q-learning; q-mi: with the MI term; pg: IPGmax (default q)")
