@@ -98,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
                 ("dask", "Dask LocalCluster", args.workers, None)]
     best: dict[str, float] = {}
     all_seconds: dict[str, list[float]] = {k: [] for k, *_ in backends}
+    task_mean: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp, LocalCluster(
             n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
             dashboard_address=None) as cluster:
@@ -109,7 +110,10 @@ def main(argv: list[str] | None = None) -> int:
                 kw = kwargs if kwargs is not None else {"scheduler": cluster.scheduler_address}
                 secs, n = _timed(tasks, out, **kw)
                 all_seconds[key].append(secs)
-                best[key] = min(best.get(key, secs), secs)
+                if secs < best.get(key, float("inf")):
+                    best[key] = secs
+                    # the tasks' own wall time: it grows when the workers compete for the cores
+                    task_mean[key] = sum(r["seconds"] for r in read_sweep(out)) / len(tasks)
         # the three backends computed the same rows
         values = [sorted((r["task_id"], round(r["cor_value"] or 0.0, 9)) for r in read_sweep(tmpdir / f"{k}-0.csv"))
                   for k in ("serial", "local", "dask")]
@@ -117,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit("bench: the backends disagree on the values")
         task_seconds = sum(r["seconds"] for r in read_sweep(tmpdir / "serial-0.csv"))
     runs = [{"backend": name, "workers": workers, "seconds": best[key], "all_seconds": all_seconds[key],
+             "mean_task_seconds": task_mean[key],
              "tasks": len(tasks)} for key, name, workers, _ in backends]
     serial = runs[0]["seconds"]
     for r in runs:
@@ -151,9 +156,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _table(result: dict) -> str:
     return format_table(
-        [[r["backend"], r["workers"], f"{r['seconds']:.1f}", f"{r['tasks_per_second']:.2f}", f"{r['speedup']:.2f}"]
+        [[r["backend"], r["workers"], f"{r['seconds']:.1f}", f"{r['tasks_per_second']:.2f}",
+          f"{r['mean_task_seconds']:.3f}" if "mean_task_seconds" in r else "-", f"{r['speedup']:.2f}"]
          for r in result["runs"]],
-        ["backend", "workers", "wall s", "tasks/s", "speed-up"])
+        ["backend", "workers", "wall s", "tasks/s", "s per task", "speed-up"])
 
 
 def _update_docs(result: dict, table: str) -> None:
@@ -185,6 +191,9 @@ def _update_docs(result: dict, table: str) -> None:
           if max(result.get("load_average_before", [0])[0], result.get("load_average_after", [0])[0])
           > result["cpu_count"]
           else []),
+        "\"s per task\" is the mean wall time of one task inside its worker: when it grows with the "
+        "number of workers, the workers were competing for the cores.",
+        "",
         f"Wall times are the best of {len(result['runs'][0]['all_seconds'])} interleaved repeats; the "
         "speed-up is the serial wall time over the backend's; the backends are checked to produce the "
         "same rows. The Dask time includes the cluster's scheduling of each task but not its start-up.",
