@@ -192,14 +192,14 @@ def render(stage_rows: list[dict[str, Any]], chain: dict[str, Any], large: dict[
         lines.append(
             f"| {r['members']}x{r['actions']} | {r['seed']} | {r['ours_seconds']:.3f} | "
             f"{r['ours_status']}, {r['ours_nodes']} | {s['seconds']:.2f} | {s['status']} | {exl} | "
-            f"[{r['ours_lower']:.9f}, {r['ours_upper']:.9f}] | {r['speedup']:.0f}x |")
+            f"[{r['ours_lower']:.9f}, {r['ours_upper']:.9f}] | {r['speedup']:.1f}x |")
     by_size: dict[str, list[float]] = {}
     for r in stage_rows:
         by_size.setdefault(f"{r['members']}x{r['actions']}", []).append(r["speedup"])
     med = statistics.median([r["speedup"] for r in stage_rows])
     lines += ["", "Median speed-up per size: " + ", ".join(
-        f"{k} {statistics.median(v):.0f}x" for k, v in by_size.items())
-        + f"; overall median {med:.0f}x, minimum {min(r['speedup'] for r in stage_rows):.0f}x "
+        f"{k} {statistics.median(v):.1f}x" for k, v in by_size.items())
+        + f"; overall median {med:.1f}x, minimum {min(r['speedup'] for r in stage_rows):.1f}x "
           f"(floor {FLOOR_SPEEDUP:.0f}x; where SCIP stopped at its time limit the ratio is a lower "
           "bound)."]
     lines += ["",

@@ -1133,9 +1133,9 @@ class _StageCache:
               ) -> tuple[float, float, tuple[tuple[Fraction, ...], ...], Fraction, str]:
         """``(lower, upper, exact strategies, exact lower, status)`` of the stage ``Q`` (shape (J, B)).
 
-        A normalized stage met again but solved too loosely is re-solved at the normalized
-        tolerance ``repeat_tol`` (the tightest any stage of the sweep can ask for), so that a
-        structure repeated across states and sweeps is solved at most twice.
+        Stages are solved at the normalized tolerance ``min(abs_tol / alpha, repeat_tol)``, where
+        ``repeat_tol`` is the tightest any stage of the sweep can ask for, so that a structure
+        repeated across states and sweeps is solved once.
         """
         Qt = Q.reshape(*self.dims, Q.shape[-1])
         beta = float(Q.min())
@@ -1149,7 +1149,9 @@ class _StageCache:
         Qn = np.round((Q - beta) / alpha, 10)
         err = float(np.abs(Q - (alpha * Qn + beta)).max()) + 8 * _EPS * (scale + alpha)
         key = Qn.tobytes()
-        need = max(abs_tol / alpha, 1e-11)
+        # every stage is solved at the sweep's tightest normalized tolerance: a structure that
+        # recurs in other states (or sweeps) with a larger spread is then already solved well enough
+        need = max(min(abs_tol / alpha, repeat_tol), 1e-11)
         hit = self.store.get(key)
         if hit is not None and (hit[1] <= need or hit[3] != "optimal"):
             self.hits += 1
@@ -1158,8 +1160,6 @@ class _StageCache:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
                 raise _OutOfTime
-            if hit is not None:
-                need = min(need, max(repeat_tol, 1e-11))
             sol = solve_stage_decentralized(Qn, self.dims, abs_tol=need,
                                             time_limit=None if math.isinf(deadline) else remaining,
                                             incumbent=incumbent, rng=self.rng)
