@@ -14,6 +14,8 @@ Run from the repository root::
    * ``GV``  -- with the signal ``z`` (``K`` levels), no MI term;
    * ``GM``  -- with the signal and the MI term, ``lambda_I = 0.1``;
    * ``GM-raw`` -- the same with the raw, unnormalized MI weight (``normalize_mi=False``);
+   * ``GV-pure``, ``GM-pure`` -- GV and GM against the *pure* best response (ties broken by action
+     order, as policy iteration returns it) instead of the uniform mixture of tied best responses;
    * ``GV-learn``, ``GM-learn`` -- GV and GM trained against the tabular learning adversary;
    * ``PG``  -- independent policy gradient against the exact best response (IPGmax), no signal;
 
@@ -54,7 +56,8 @@ DOCS = ROOT / "docs" / "learning.md"
 FIG2 = ROOT / "docs" / "figures" / "learning_fig2_eq2.png"
 FIG3 = ROOT / "docs" / "figures" / "learning_fig3_random.png"
 FIG_CURVES = ROOT / "docs" / "figures" / "learning_curves.png"
-LEARNERS = ("NP", "GV", "GM", "GM-raw", "GV-learn", "GM-learn", "PG")
+LEARNERS = ("NP", "GV", "GM", "GM-raw", "GV-pure", "GM-pure", "GV-learn", "GM-learn", "PG")
+ADVERSARY_OF = {"learn": "learning", "pure": "best-response-pure"}
 TRAIN_SECONDS_LIMIT = 30.0
 TARGET = 0.95
 
@@ -70,7 +73,7 @@ def _run_one(label: str, learner: str, seed: int, q_steps: int, pg_iters: int) -
         K = 1 if learner == "NP" else eg.signal  # GV, GM and their variants use the signal
         res = train_q(eg.game, signal=K, mi=0.1 if learner.startswith("GM") else 0.0, steps=q_steps,
                       normalize_mi=learner != "GM-raw",
-                      adversary="learning" if learner.endswith("-learn") else "best-response", rng=seed)
+                      adversary=ADVERSARY_OF.get(learner.rsplit("-", 1)[-1], "best-response"), rng=seed)
     return {"game": label, "learner": learner, "seed": seed, "value": res.value,
             "seconds": res.seconds, "steps": res.steps,
             "curve_steps": res.curve_steps.tolist(), "curve_values": res.curve_values.tolist()}
