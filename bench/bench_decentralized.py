@@ -209,7 +209,8 @@ def render(stage_rows: list[dict[str, Any]], chain: dict[str, Any], large: dict[
               f"[{chain['lower']:.12g}, {chain['upper']:.12g}], exact {chain['exact']} (closed form "
               f"{chain['closed_form']}).",
               "",
-              f"Random {large['states']}-state game, team 3x3, adversary 3, gamma 0.9: "
+              f"Random {large['states']}-state game, team of 2 members with 3 actions each, adversary 3, "
+              f"gamma 0.9: "
               f"{large['seconds']:.1f} s (floor {FLOOR_LARGE_SECONDS:.0f} s), status {large['status']}, "
               f"gap {large['gap']:.2g}, sweeps {large['sweeps']}, {large['stage_solves']} certified "
               f"stage solves, {large['nodes']} nodes."]

@@ -1174,7 +1174,7 @@ class _StageCache:
         return _float_below(ex), upper, xs, ex, status
 
 
-def _improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]]
+def _improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]], eps_abs: float
                    ) -> tuple[tuple[Fraction, ...], ...]:
     """Exact strategies at least as good as ``incumbent`` on ``Qt`` (alternating best responses).
 
@@ -1184,7 +1184,9 @@ def _improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float
     primal = _Primal(Qt)
     primal.local_search([np.asarray(x, dtype=np.float64) for x in incumbent], rounds=10)
     best = primal.best if primal.best is not None else list(incumbent)
-    xs, _ = _exact_strategies(Qt, best, 10**6, 0.0)
+    # small denominators unless they cost a visible part of the tolerance (exact evaluation of
+    # policies with binary-fraction probabilities is slow on rational games)
+    xs, _ = _exact_strategies(Qt, best, 10**6, eps_abs)
     return xs
 
 
@@ -1342,7 +1344,7 @@ def solve_decentralized(
                     stage_status[st] = stage_status.get(st, 0) + 1
                     U[s] = up + qerr[s]
                 else:
-                    xs = _improve_stage(Q[s].reshape(*dims, -1), inc)
+                    xs = _improve_stage(Q[s].reshape(*dims, -1), inc, stage_target)
                 if progress is not None:
                     progress(s + 1, S, f"sweep {iterations}")
                 for i, x in enumerate(xs):
