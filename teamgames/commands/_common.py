@@ -6,11 +6,13 @@ Kept free of heavy imports at module level: it is imported when the parser is bu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
 import time
-from typing import Any, Callable, TextIO
+from typing import Any, Callable, Iterator, TextIO
 
 __all__ = [
     "add_format_option",
@@ -21,6 +23,7 @@ __all__ = [
     "parse_fraction_arg",
     "format_table",
     "jsonable",
+    "native_stdout_to_stderr",
 ]
 
 FAMILIES = ("prop1", "chain", "random", "normal-form")
@@ -170,6 +173,35 @@ def jsonable(x: Any) -> Any:
     if isinstance(x, np.bool_):
         return bool(x)
     return x
+
+
+@contextlib.contextmanager
+def native_stdout_to_stderr(active: bool = True) -> Iterator[None]:
+    """Send what native code writes to file descriptor 1 to stderr while the block runs.
+
+    Native solvers may print banners straight to fd 1 (highspy prints one when a ``Highs`` object is
+    created, before any option can silence it); with ``--format json`` stdout must carry the JSON
+    object only.  Without real descriptors (output captured in-process) there is nothing to protect.
+    """
+    if not active:
+        yield
+        return
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except (OSError, ValueError, AttributeError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        try:
+            sys.stdout.flush()
+        except (OSError, ValueError):
+            pass
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def emit(args: argparse.Namespace, data: dict[str, Any], text: Callable[[], str] | str,

@@ -27,12 +27,9 @@ JSON output (``--format json``): the run object (``format``, ``game``, ``learner
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import sys
-from typing import Any, Iterator
+from typing import Any
 
-from ._common import add_format_option, add_game_source, emit
+from ._common import add_format_option, add_game_source, emit, native_stdout_to_stderr
 
 __all__ = ["add_parser", "run"]
 
@@ -52,23 +49,7 @@ def _member(text: str) -> int | None:
     return v
 
 
-@contextlib.contextmanager
-def _native_stdout_to_stderr() -> Iterator[None]:
-    """Send what native code writes to file descriptor 1 (HiGHS' start-up banner) to stderr, so
-    that ``--format json`` output stays one JSON object."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:  # no real file descriptor (e.g. captured output): nothing to protect
-        yield
-        return
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+
 
 
 def _nonneg(text: str) -> float:
@@ -146,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
         opts["n_envs"] = args.n_envs
     progress = Progress.for_args(args, f"learn {args.learner}")
     try:
-        with _native_stdout_to_stderr():
+        with native_stdout_to_stderr():
             res = learn(game, learner=args.learner, adversary=adversary, signal=args.signal,
                         mi=args.mi, steps=args.steps, mistakes=mistakes, rng=args.seed,
                         progress=progress, **opts)

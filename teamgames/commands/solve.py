@@ -16,12 +16,17 @@ cor.lower / dec.upper``, ``upper = cor.upper / dec.lower`` (null with a ``reason
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import sys
-from typing import Any, Iterator
+from typing import Any
 
-from ._common import Progress, add_format_option, add_game_source, emit, format_table, game_from_args
+from ._common import (
+    Progress,
+    add_format_option,
+    add_game_source,
+    emit,
+    format_table,
+    game_from_args,
+    native_stdout_to_stderr,
+)
 
 __all__ = ["add_parser", "run", "ratio_interval"]
 
@@ -29,33 +34,7 @@ __all__ = ["add_parser", "run", "ratio_interval"]
 TEXT_STATE_LIMIT = 20
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr(active: bool) -> Iterator[None]:
-    """Send file-descriptor-level stdout to stderr while solvers run (``--format json``).
 
-    Some native solvers print banners straight to fd 1 (highspy prints one when a ``Highs`` object
-    is created, before any option can silence it); with ``--format json`` stdout must carry the
-    JSON object only.
-    """
-    if not active:
-        yield
-        return
-    try:
-        sys.stdout.flush()
-        saved = os.dup(1)
-        os.dup2(2, 1)
-    except (OSError, ValueError):  # no real descriptors (embedded use): nothing to protect
-        yield
-        return
-    try:
-        yield
-    finally:
-        try:
-            sys.stdout.flush()
-        except (OSError, ValueError):
-            pass
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def _positive_float(text: str) -> float:
@@ -228,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
     for eq in eqs:
         progress = Progress.for_args(args, f"solve {eq}")
         try:
-            with _stdout_to_stderr(args.format == "json"):
+            with native_stdout_to_stderr(args.format == "json"):
                 results[eq] = _solve_one(game, eq, args, progress)
         finally:
             progress.close()

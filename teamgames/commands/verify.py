@@ -9,12 +9,16 @@ not an error), 1 when they disagree, 2 on bad input.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import sys
-from typing import Any, Iterator
+from typing import Any
 
-from ._common import _positive_int, add_format_option, emit, format_table, parse_fraction_arg
+from ._common import (
+    _positive_int,
+    add_format_option,
+    emit,
+    format_table,
+    native_stdout_to_stderr,
+    parse_fraction_arg,
+)
 
 __all__ = ["add_parser", "run", "render_text"]
 
@@ -41,22 +45,7 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send anything native libraries print to stdout (solver banners) to stderr meanwhile."""
-    try:
-        sys.stdout.flush()
-        fd = os.dup(1)
-    except (OSError, ValueError, AttributeError):  # no real stdout (captured in tests)
-        yield
-        return
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(fd, 1)
-        os.close(fd)
+
 
 
 def _num(x: Any, exact: Any) -> str:
@@ -133,7 +122,7 @@ def render_text(rep: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..verify import verify_report
 
-    with _stdout_to_stderr():
+    with native_stdout_to_stderr():
         rep = verify_report(args.proposition, m=args.m, n=args.n, k=args.k, gamma=args.gamma,
                             dec_time=args.dec_time, seed=args.seed, samples=args.samples)
     data = {key: val for key, val in rep.items() if key != "parts"} if args.format == "json" else rep
