@@ -28,6 +28,15 @@ a linear program and equals the correlated value.
   ``max v  s.t.  v <= sum_a w(a) Q(a, b)  for all b`` over this polytope bounds the box from above;
   without boxes it is the correlated LP.  Its gap shrinks with the product of the box widths, so the
   bound converges quadratically near an optimum.
+* **The vertex game (the convex hull).**  While it stays small, the bound actually used is the
+  tightest convex relaxation of the joint play on the box: the matrix game between the team,
+  choosing a distribution over *products of vertices* of the members' polytopes
+  ``{x_i in Delta(m_i) : l_i <= x_i <= u_i}``, and the adversary (:class:`_VertexRelaxation`).  It
+  never exceeds the McCormick/RLT bound and is certified by the adversary's multipliers alone:
+  for any ``lambda`` in the simplex, ``sum_b lambda_b g_b`` is multilinear, so its maximum over the
+  box is attained at a product of vertices (Rikun 1997).  The parent's multipliers are tried first:
+  a child they already bound below the incumbent is pruned without an LP.  Beyond
+  ``_VERTEX_GAME_LIMIT`` vertex profiles the McCormick/RLT LP above is used.
 * **Soundness against rounding.**  The LP optimum itself is never trusted: from HiGHS' dual
   multipliers ``y`` the weak-duality bound ``sum_r h_r(y_r) + sum_j max_{z_j in [lo_j, hi_j]}
   (c - A^T y)_j z_j`` is evaluated (valid for *every* ``y``; the approach of Neumaier & Shcherbina
@@ -36,7 +45,10 @@ a linear program and equals the correlated value.
   a member's problem is the matrix game ``max_{x_i} min_b x_i^T R_i`` (an LP), so the value never
   decreases; started from the uniform profile, the pure profiles of the first ``T - 1`` members and
   random profiles, and at every node from the relaxation's marginals (the last member's best
-  response to the others is exact).  The returned strategies are rounded to rationals and their value
+  response to the others is exact), then polished by sequential quadratic programming on
+  ``max v s.t. v <= g_b(x)`` (SLSQP, Kraft 1988): alternating best responses stop where no single
+  member gains, which for a max-min is rarely a local maximum.  The returned strategies are rounded
+  to rationals and their value
   ``min_b sum_a prod_i x_i(a_i) Q(a, b)`` is evaluated in exact rational arithmetic: ``lower`` is that
   number, rounded down.
 * **Search.**  Best-bound node selection; branching on the member-action ``(i, a_i)`` whose product
@@ -115,6 +127,12 @@ References
    Part I", Mathematical Programming 10 (1976) 147-175.
 .. [SA90] H. D. Sherali and W. P. Adams, "A hierarchy of relaxations between the continuous and
    convex hull representations for zero-one programming problems", SIAM J. Discrete Math. 3 (1990).
+.. [Rik97] A. D. Rikun, "A convex envelope formula for multilinear functions", Journal of Global
+   Optimization 10 (1997) 425-437.
+.. [She97] H. D. Sherali, "Convex envelopes of multilinear functions over a unit hypercube and over
+   special discrete sets", Acta Mathematica Vietnamica 22 (1997) 245-270.
+.. [Kra88] D. Kraft, "A software package for sequential quadratic programming", DFVLR-FB 88-28
+   (1988).
 .. [NS04] A. Neumaier and O. Shcherbina, "Safe bounds in linear and mixed-integer linear
    programming", Mathematical Programming 99 (2004) 283-296.
 .. [HK66] A. J. Hoffman and R. M. Karp, "On nonterminating stochastic games", Management Science
@@ -150,6 +168,7 @@ __all__ = [
 ]
 
 _EPS = float(np.finfo(np.float64).eps)
+_VERTEX_GAME_LIMIT = 8192
 _INF = math.inf
 
 
@@ -653,6 +672,183 @@ class _Relaxation:
         return w, margs
 
 
+class _VertexRelaxation:
+    """The convex-hull relaxation of one stage problem on a box: the vertex game.
+
+    On a box, each member's feasible set ``P_i = {x_i in Delta(m_i) : l_i <= x_i <= u_i}`` is a
+    polytope, and the closed convex hull of the product set ``{x_1 (x) .. (x) x_T : x_i in P_i}`` is
+    the convex hull of the products of vertices ``v_1 (x) .. (x) v_T`` (the map is multilinear, so a
+    product of convex combinations is a convex combination of vertex products).  Relaxing the joint
+    play to that hull gives the matrix game ``G[k, b] = g_b(v^k)`` between the team, choosing a
+    distribution ``mu`` over vertex profiles ``k``, and the adversary.  Its value is the tightest
+    bound any convex relaxation of the joint play can give (it never exceeds the McCormick/RLT
+    bound), and it is certified by the adversary's side alone: for *every* ``lambda`` in the
+    simplex over the adversary's actions and every ``x`` in the box,
+
+    .. math::
+
+        \\min_b g_b(x) \\le \\sum_b \\lambda_b g_b(x) \\le \\max_k \\sum_b \\lambda_b G[k, b],
+
+    the last step because ``sum_b lambda_b g_b`` is multilinear in ``(x_1, .., x_T)``, so its maximum
+    over ``P_1 x .. x P_T`` is attained at a product of vertices (Rikun 1997; the vertex-polyhedral
+    property of multilinear functions, Sherali 1997).  The LP gives the best ``lambda``; any
+    other (e.g. the parent node's) gives a valid bound without an LP.
+
+    Soundness against rounding: every vertex has ``m_i - 1`` coordinates equal to box bounds
+    (stored exactly) and one computed as ``1 - sum`` (error at most ``m_i eps``), and candidates up
+    to ``1e-12`` outside the box are kept (extra points only enlarge the maximum), so every true
+    vertex is within ``2 m_i eps`` (1-norm) of a computed one; the objective is Lipschitz with
+    constant ``max |Q|`` per member in the 1-norm on the simplices.  The contraction ``G`` sums
+    ``J`` products of ``T + 1`` factors, and ``G lambda`` with a float-normalized ``lambda`` adds
+    ``2 B`` roundings; the margin :attr:`margin` covers all of these (Higham, section 3.1) with a
+    factor four to spare.
+    """
+
+    def __init__(self, Qt: NDArray[np.float64],
+                 orders: Sequence[tuple[tuple[int, int], tuple[int, int]]] = ()) -> None:
+        self.Qt = Qt
+        self.dims = tuple(int(d) for d in Qt.shape[:-1])
+        self.T = len(self.dims)
+        self.B = int(Qt.shape[-1])
+        self.J = math.prod(self.dims)
+        self.qmin, self.qmax = float(Qt.min()), float(Qt.max())
+        qabs = float(np.abs(Qt).max())
+        self.margin = 4.0 * (self.J + self.T + 2 * self.B + 2 * self.T * max(self.dims) + 8) * _EPS * qabs
+        self.orders = tuple(orders)
+        self._patterns: dict[int, tuple[NDArray[np.bool_], NDArray[np.int64]]] = {}
+        for m in set(self.dims):
+            bits = np.array(list(itertools.product((False, True), repeat=max(m - 1, 0))),
+                            dtype=bool).reshape(-1, max(m - 1, 0))
+            masks, free = [], []
+            for j in range(m):
+                full = np.insert(bits, j, False, axis=1)
+                masks.append(full)
+                free.append(np.full(bits.shape[0], j))
+            self._patterns[m] = (np.concatenate(masks), np.concatenate(free))
+        self._index: dict[int, tuple[NDArray[np.int32], NDArray[np.int32]]] = {}
+
+    def vertices(self, lo: NDArray[np.float64], up: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The vertices of ``{x : lo <= x <= up, sum x = 1}`` (plus near-duplicates), one per row."""
+        m = lo.size
+        if m == 1:
+            return np.ones((1, 1))
+        mask, free = self._patterns[m]
+        X = np.where(mask, up, lo)
+        rows = np.arange(X.shape[0])
+        X[rows, free] = 0.0
+        X[rows, free] = 1.0 - X.sum(axis=1)
+        xf = X[rows, free]
+        keep = (xf >= lo[free] - 1e-12) & (xf <= up[free] + 1e-12)
+        X = X[keep]
+        if X.shape[0] < 2:
+            return X
+        # drop exact duplicates (degenerate vertices are found from several patterns)
+        order = np.lexsort(X.T[::-1])
+        X = X[order]
+        first = np.concatenate([[True], (X[1:] != X[:-1]).any(axis=1)])
+        return X[first]
+
+    def game(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]
+             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
+        """The vertices of each member's box and the vertex game ``G``, shape ``(K, B)``."""
+        Vs = [self.vertices(lo, up) for lo, up in zip(lows, ups, strict=True)]
+        G = self.Qt
+        for V in Vs:  # contracting the leading action axis appends that member's vertex axis last
+            G = np.tensordot(G, V, axes=([0], [1]))
+        # axes are now (b, k_1, .., k_T)
+        return Vs, np.ascontiguousarray(np.moveaxis(G, 0, -1).reshape(-1, self.B))
+
+    def size(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]) -> int:
+        """An upper bound on the number of vertex profiles of a box (before deduplication)."""
+        return math.prod(self._patterns[m][0].shape[0] if m > 1 else 1 for m in self.dims)
+
+    def bound(self, G: NDArray[np.float64], lam: NDArray[np.float64]) -> float:
+        """The rounding-safe bound ``max_k sum_b lambda_b G[k, b]`` for any nonnegative ``lam``."""
+        lam = np.clip(lam, 0.0, None)
+        s = float(lam.sum())
+        if not s > 0:
+            return _INF
+        return float((G @ (lam / s)).max()) + self.margin
+
+    def solve(self, lp: "_LP", G: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        """The vertex game's LP: ``(mu, lambda, safe bound)``, or None if HiGHS failed.
+
+        ``min u  s.t.  G lambda <= u 1,  sum lambda = 1,  lambda >= 0``; ``mu`` (the team's mixed
+        strategy over vertex profiles) is read from the row duals.
+        """
+        K, B = G.shape
+        hs = lp._hs
+        idx = self._index.get(K)
+        if idx is None:
+            start = np.concatenate([np.arange(K + 1) * (B + 1), [K * (B + 1) + B]]).astype(np.int32)
+            index = np.concatenate([np.tile(np.arange(B + 1), K), np.arange(B)]).astype(np.int32)
+            idx = self._index[K] = (start, index)
+        vals = np.empty((K, B + 1))
+        vals[:, :B] = G
+        vals[:, B] = -1.0
+        model = hs.HighsLp()
+        model.num_col_ = B + 1
+        model.num_row_ = K + 1
+        cost = np.zeros(B + 1)
+        cost[B] = 1.0
+        model.col_cost_ = cost
+        model.col_lower_ = np.concatenate([np.zeros(B), [-lp._inf]])
+        model.col_upper_ = np.concatenate([np.ones(B), [lp._inf]])
+        model.row_lower_ = np.concatenate([np.full(K, -lp._inf), [1.0]])
+        model.row_upper_ = np.concatenate([np.zeros(K), [1.0]])
+        model.a_matrix_.format_ = hs.MatrixFormat.kRowwise
+        model.a_matrix_.num_col_ = B + 1
+        model.a_matrix_.num_row_ = K + 1
+        model.a_matrix_.start_ = idx[0]
+        model.a_matrix_.index_ = idx[1]
+        model.a_matrix_.value_ = np.concatenate([vals.reshape(-1), np.ones(B)])
+        h = lp.h
+        h.clearSolver()
+        h.passModel(model)
+        h.run()
+        if h.getModelStatus() != hs.HighsModelStatus.kOptimal:
+            lp.failures += 1
+            return None
+        sol = h.getSolution()
+        lam = np.clip(np.asarray(sol.col_value, dtype=np.float64)[:B], 0.0, None)
+        duals = np.asarray(sol.row_dual, dtype=np.float64)[:K]
+        mu = np.abs(duals)
+        s = float(mu.sum())
+        mu = mu / s if s > 0 else np.full(K, 1.0 / K)
+        bound = self.bound(G, lam)
+        if not math.isfinite(bound):
+            lp.failures += 1
+            return None
+        return mu, lam, bound
+
+    def joint(self, Vs: Sequence[NDArray[np.float64]], mu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The joint distribution ``sum_k mu_k v^k_1 (x) .. (x) v^k_T``, flat (length J)."""
+        W = mu.reshape([V.shape[0] for V in Vs])
+        for V in Vs:  # consume the leading vertex axis, append that member's action axis
+            W = np.tensordot(W, V, axes=([0], [0]))
+        return np.asarray(W, dtype=np.float64).reshape(-1)
+
+    def split(self, z: NDArray[np.float64]) -> tuple[NDArray[np.float64], list[NDArray[np.float64]]]:
+        """The joint ``w`` (clipped, renormalized) and its members' marginals."""
+        return _split_joint(z[:self.J], self.dims)
+
+
+def _split_joint(w: NDArray[np.float64], dims: tuple[int, ...]
+                 ) -> tuple[NDArray[np.float64], list[NDArray[np.float64]]]:
+    J = math.prod(dims)
+    T = len(dims)
+    w = np.clip(w, 0.0, None)
+    s = w.sum()
+    w = w / s if s > 0 else np.full(J, 1.0 / J)
+    wt = w.reshape(dims)
+    margs = []
+    for i in range(T):
+        axes = tuple(k for k in range(T) if k != i)
+        margs.append(wt.sum(axis=axes) if axes else wt.copy())
+    return w, margs
+
+
 # ============================================================================ primal heuristics
 class _Primal:
     """Exact best responses and alternating local search for the team's product strategies."""
@@ -704,6 +900,57 @@ class _Primal:
             return pure
         x = x / s
         return x if float((x @ R).min()) >= float(cols[k]) else pure
+
+    def polish(self, xs: Sequence[NDArray[np.float64]], *, max_iter: int = 60) -> float:
+        """Local ascent of ``min_b g_b(x)`` from ``xs`` by sequential quadratic programming.
+
+        Alternating best responses stop at profiles where no *single* member gains, which for a
+        max-min objective is usually not a local maximum (the optimum moves the members together
+        along the set where several adversary actions tie).  SLSQP (Kraft 1988, through SciPy) on
+        ``max v  s.t.  v <= g_b(x)  for all b,  x_i in Delta(m_i)`` converges to such a point; the
+        result only matters through its evaluated value (the incumbent is kept if it is better).
+        """
+        from scipy.optimize import minimize
+
+        dims = self.dims
+        offs = np.concatenate([[0], np.cumsum(dims)]).astype(int)
+        n = int(offs[-1])
+
+        def unpack(z: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+            return [z[offs[i]:offs[i + 1]] for i in range(self.T)]
+
+        def cons(z: NDArray[np.float64]) -> NDArray[np.float64]:
+            return _payoff_vector(self.Qt, unpack(z)) - z[n]
+
+        def cons_jac(z: NDArray[np.float64]) -> NDArray[np.float64]:
+            xs_ = unpack(z)
+            jac = np.empty((self.B, n + 1))
+            for i in range(self.T):
+                jac[:, offs[i]:offs[i + 1]] = self.reduced(xs_, i).T
+            jac[:, n] = -1.0
+            return jac
+
+        eq = np.zeros((self.T, n + 1))
+        for i in range(self.T):
+            eq[i, offs[i]:offs[i + 1]] = 1.0
+        x0 = [np.asarray(x, dtype=np.float64) for x in xs]
+        z0 = np.concatenate([*x0, [float(_payoff_vector(self.Qt, x0).min())]])
+        try:
+            res = minimize(lambda z: -z[n], z0, jac=lambda z: -np.eye(n + 1)[n], method="SLSQP",
+                           bounds=[(0.0, 1.0)] * n + [(None, None)],
+                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac},
+                                        {"type": "eq", "fun": lambda z: eq @ z - 1.0,
+                                         "jac": lambda z: eq}],
+                           options={"maxiter": max_iter, "ftol": 1e-15})
+            z = np.asarray(res.x, dtype=np.float64)
+        except (ValueError, ArithmeticError):  # pragma: no cover - a failed ascent changes nothing
+            return self.best_value
+        cand = []
+        for x in unpack(z):
+            x = np.clip(x, 0.0, None)
+            tot = x.sum()
+            cand.append(x / tot if tot > 0 else np.full(x.size, 1.0 / x.size))
+        return self.value(cand)
 
     def local_search(self, xs: Sequence[NDArray[np.float64]], *, rounds: int = 30,
                      members: Sequence[int] | None = None) -> float:
@@ -808,7 +1055,11 @@ def solve_stage_decentralized(
 
     lp = _LP()
     orders = _symmetry_orders(Qt)
-    relax = _Relaxation(Qt, orders)
+    vertex = _VertexRelaxation(Qt, orders)
+    # the vertex game while it stays small (its size grows like prod_i m_i 2^(m_i - 1)), else the
+    # McCormick/RLT LP, whose size grows with the number of joint actions only
+    relax: _Relaxation | _VertexRelaxation
+    relax = vertex if vertex.size([], []) <= _VERTEX_GAME_LIMIT else _Relaxation(Qt, orders)
     primal = _Primal(Qt)
 
     # ---- primal starts
@@ -824,10 +1075,34 @@ def solve_stage_decentralized(
     lows = [np.zeros(m) for m in dims]
     ups = [np.ones(m) for m in dims]
     _propagate(lows, ups, orders)
-    root = lp.solve(**relax.build(lows, ups), safe=True)
-    if root is None:
+    state = {"pruned_max": -_INF, "nodes": 1, "quick_prunes": 0}
+
+    def evaluate(lo: list[NDArray[np.float64]], up: list[NDArray[np.float64]], hint: Any,
+                 level: float) -> tuple[NDArray[np.float64] | None, float, Any] | None:
+        """The box's relaxation: ``(z, bound, hint)``, ``(None, bound, hint)`` when the parent's
+        multipliers already bound it below ``level``, or None when the LP failed."""
+        if isinstance(relax, _VertexRelaxation):
+            Vs, G = relax.game(lo, up)
+            if hint is not None:
+                quick = relax.bound(G, hint)
+                if quick <= level:
+                    state["quick_prunes"] += 1
+                    return None, quick, hint
+            res_v = relax.solve(lp, G)
+            if res_v is None:
+                return None
+            mu, lam, bnd = res_v
+            return relax.joint(Vs, mu), bnd, lam
+        res_m = lp.solve(**relax.build(lo, up), safe=True, basis=hint)
+        if res_m is None:
+            return None
+        return res_m[0], res_m[1], lp.last_basis
+
+    root = evaluate(lows, ups, None, -_INF)
+    z = None if root is None else root[0]
+    if root is None or z is None:
         raise SolverError("decentralized stage: the root relaxation LP was not solved to optimality")
-    z, root_bound = root
+    _, root_bound, root_hint = root
     root_bound = min(root_bound, relax.qmax + 4 * _EPS * max(1.0, abs(relax.qmax)))
     _, margs = relax.split(z)
     primal.local_search(margs)
@@ -848,10 +1123,12 @@ def solve_stage_decentralized(
                 break
             primal.local_search([gen.dirichlet(np.ones(m)) for m in dims])
 
+    if T > 1 and primal.best is not None and primal.best_value < root_bound - eps_abs:
+        primal.polish(primal.best)
+
     # ---- branch and bound (max-heap on the bound)
     counter = itertools.count()
     heap: list[tuple[Any, ...]] = []
-    state = {"pruned_max": -_INF, "nodes": 1}
     target = eps_abs
 
     def prune_level() -> float:
@@ -865,12 +1142,12 @@ def solve_stage_decentralized(
             heapq.heappush(heap, (-bound, next(counter), bound, lo, up, zz, basis))
 
     if T > 1:
-        push(root_bound, lows, ups, z, lp.last_basis)
+        push(root_bound, lows, ups, z, root_hint)
     else:
         state["pruned_max"] = root_bound
 
     while True:
-        status = _branch_and_bound(heap, state, relax, lp, primal, push, prune_level,
+        status = _branch_and_bound(heap, state, relax, evaluate, primal, push, prune_level,
                                    target=target, deadline=deadline, max_nodes=max_nodes)
         # ---- certificate: round the best strategies to exact ones and evaluate them exactly
         exact_x, exact_lower = _exact_strategies(Qt, primal.best if primal.best is not None
@@ -894,11 +1171,14 @@ def solve_stage_decentralized(
         nodes=int(state["nodes"]),
         seconds=time.perf_counter() - t0,
         info={"root_bound": float(root_bound), "abs_tol": eps_abs, "lp_failures": lp.failures,
+              "relaxation": "vertex" if isinstance(relax, _VertexRelaxation) else "mccormick",
+              "quick_prunes": int(state["quick_prunes"]),
               "evaluations": primal.evaluations},
     )
 
 
-def _branch_and_bound(heap: list[Any], state: dict[str, Any], relax: "_Relaxation", lp: "_LP",
+def _branch_and_bound(heap: list[Any], state: dict[str, Any],
+                      relax: "_Relaxation | _VertexRelaxation", evaluate: Any,
                       primal: "_Primal", push: Any, prune_level: Any, *, target: float,
                       deadline: float, max_nodes: int | None) -> str:
     """Process nodes best-bound first until the gap is below ``target`` or a limit is hit."""
@@ -925,15 +1205,17 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any], relax: "_Relaxatio
                 clo[i][a] = cut
             if not _propagate(clo, cup, relax.orders):
                 continue  # the box misses the (restricted) simplex: no strategy lies there
-            res = lp.solve(**relax.build(clo, cup), safe=True, basis=basis)
+            res = evaluate(clo, cup, basis, prune_level())
             state["nodes"] += 1
             if res is None:
                 # keep the parent's (valid) bound; the child is split again later
                 push(bound, clo, cup, zz, basis)
                 continue
-            cz, cb = res
+            cz, cb, cbasis = res
             cb = min(cb, bound)
-            cbasis = lp.last_basis
+            if cz is None:  # bounded below the incumbent by the parent's multipliers
+                state["pruned_max"] = max(state["pruned_max"], cb)
+                continue
             _, cm = relax.split(cz)
             # primal: the relaxation's marginals with the last member's exact best response
             # (every fourth node: the incumbent is usually found early and the LPs cost time)
@@ -943,7 +1225,10 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any], relax: "_Relaxatio
                 cand[-1] = primal.best_response(cand, T - 1)
                 v0 = primal.value(cand)
                 if cb - v0 <= 4 * target or state["nodes"] % 32 == 0:
+                    before = primal.best_value
                     primal.local_search(cand, rounds=10)
+                    if primal.best is not None and primal.best_value > before + target:
+                        primal.polish(primal.best)
             push(cb, clo, cup, cz, cbasis)
     return "optimal"
 
@@ -1068,7 +1353,7 @@ def _symmetry_orders(Qt: NDArray[np.float64]) -> list[tuple[tuple[int, int], tup
     return out
 
 
-def _branching_choice(relax: _Relaxation, z: NDArray[np.float64], lo: Sequence[NDArray[np.float64]],
+def _branching_choice(relax: _Relaxation | _VertexRelaxation, z: NDArray[np.float64], lo: Sequence[NDArray[np.float64]],
                       up: Sequence[NDArray[np.float64]],
                       incumbent: Sequence[NDArray[np.float64]] | None) -> tuple[int, int, float]:
     """The member-action whose product constraint is most violated, and where to cut its edge.

@@ -337,3 +337,78 @@ def test_every_pure_profile_is_below_the_upper_bound():
     sol = dec.solve_stage_decentralized(Q, tol=1e-8)
     for a in itertools.product(range(2), repeat=3):
         assert float(Q[a].min()) <= sol.upper + 1e-12
+
+
+# ============================================================================ the vertex game bound
+def _box_grid(lo: np.ndarray, up: np.ndarray, steps: int) -> np.ndarray:
+    """Grid points of ``{x in the simplex : lo <= x <= up}`` for 2 or 3 actions."""
+    if lo.size == 2:
+        p = np.linspace(lo[0], up[0], steps + 1)
+        pts = np.stack([p, 1 - p], axis=1)
+    else:
+        g = [(a / steps, b / steps, 1 - (a + b) / steps)
+             for a in range(steps + 1) for b in range(steps + 1 - a)]
+        pts = np.array(g)
+    keep = ((pts >= lo - 1e-15) & (pts <= up + 1e-15)).all(axis=1)
+    return pts[keep]
+
+
+def test_box_vertices_closed_form():
+    vr = dec._VertexRelaxation(np.zeros((3, 3, 2)))
+    # the full simplex: the pure strategies
+    V = vr.vertices(np.zeros(3), np.ones(3))
+    assert sorted(map(tuple, V)) == [(0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]
+    # 0.1 <= x <= 0.5: a hexagon, the permutations of (0.1, 0.4, 0.5)
+    V = vr.vertices(np.full(3, 0.1), np.full(3, 0.5))
+    expect = sorted(itertools.permutations((0.1, 0.4, 0.5)))
+    assert len(V) == 6
+    for v, e in zip(sorted(map(tuple, V)), expect, strict=True):
+        assert np.allclose(v, e, atol=1e-15, rtol=0)
+
+
+@pytest.mark.parametrize("dims", [(2, 2), (2, 3), (3, 2)])
+def test_vertex_bound_beats_a_grid_for_any_multipliers(dims):
+    # max over the box of min_b g_b <= the bound for every lambda, and the LP's lambda is at
+    # least as tight as the McCormick/RLT relaxation (the vertex game is the convex hull)
+    rng = np.random.default_rng(sum(dims))
+    for _ in range(6):
+        Q = rng.uniform(-1, 1, size=(*dims, 3))
+        lows, ups = [], []
+        for m in dims:
+            centre = rng.dirichlet(np.ones(m))
+            lo = np.clip(centre - rng.uniform(0.05, 0.4, m), 0, 1)
+            up = np.clip(centre + rng.uniform(0.05, 0.4, m), 0, 1)
+            assert dec._tighten(lo, up)
+            lows.append(lo)
+            ups.append(up)
+        grids = [_box_grid(lo, up, 40) for lo, up in zip(lows, ups, strict=True)]
+        vals = np.einsum("ga,hc,acb->ghb", grids[0], grids[1], Q)
+        grid_max = float(vals.min(axis=2).max())
+        vr = dec._VertexRelaxation(Q)
+        _, G = vr.game(lows, ups)
+        lp = dec._LP()
+        res = vr.solve(lp, G)
+        assert res is not None
+        mu, lam, bound = res
+        assert bound >= grid_max
+        assert abs(mu.sum() - 1) < 1e-9 and (mu >= 0).all()
+        for _ in range(5):  # any multipliers give a valid (weaker) bound
+            assert vr.bound(G, rng.dirichlet(np.ones(3))) >= grid_max
+        mc = dec._Relaxation(Q)
+        mres = lp.solve(**mc.build(lows, ups), safe=True)
+        assert mres is not None and bound <= mres[1] + 1e-9
+
+
+def test_polish_never_lowers_the_incumbent():
+    rng = np.random.default_rng(4)
+    for dims in [(2, 3), (3, 3), (2, 2, 2)]:
+        Q = random_stage(rng, dims, 3)
+        primal = dec._Primal(Q)
+        start = [rng.dirichlet(np.ones(m)) for m in dims]
+        v0 = primal.value(start)
+        v1 = primal.polish(start)
+        assert primal.best_value >= v0
+        assert v1 <= primal.best_value
+        # the best profile's value is what it claims to be
+        assert primal.best is not None
+        assert dec.stage_value(Q, primal.best) == primal.best_value
