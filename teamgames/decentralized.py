@@ -169,6 +169,9 @@ __all__ = [
 
 _EPS = float(np.finfo(np.float64).eps)
 _VERTEX_GAME_LIMIT = 8192
+# the relaxation's marginals seed a primal heuristic every this many nodes (the root's polished
+# local search usually finds the optimum already; the heuristic is a safety net)
+_PRIMAL_EVERY = 16
 _INF = math.inf
 
 
@@ -726,6 +729,7 @@ class _VertexRelaxation:
                 free.append(np.full(bits.shape[0], j))
             self._patterns[m] = (np.concatenate(masks), np.concatenate(free))
         self._index: dict[int, tuple[NDArray[np.int32], NDArray[np.int32]]] = {}
+        self._integrality: dict[int, NDArray[np.int32]] = {}
 
     def vertices(self, lo: NDArray[np.float64], up: NDArray[np.float64]) -> NDArray[np.float64]:
         """The vertices of ``{x : lo <= x <= up, sum x = 1}`` (plus near-duplicates), one per row."""
@@ -774,8 +778,9 @@ class _VertexRelaxation:
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
         """The vertex game's LP: ``(mu, lambda, safe bound)``, or None if HiGHS failed.
 
-        ``min u  s.t.  G lambda <= u 1,  sum lambda = 1,  lambda >= 0``; ``mu`` (the team's mixed
-        strategy over vertex profiles) is read from the row duals.
+        ``max v  s.t.  v <= sum_k mu_k G[k, b]  for all b,  sum mu = 1,  mu >= 0`` (``B + 1`` rows,
+        so the simplex bases stay tiny however many vertex profiles there are); the adversary's
+        ``lambda`` is read from the row duals and certified by :meth:`bound`.
         """
         K, B = G.shape
         hs = lp._hs
@@ -785,42 +790,40 @@ class _VertexRelaxation:
             index = np.concatenate([np.tile(np.arange(B + 1), K), np.arange(B)]).astype(np.int32)
             idx = self._index[K] = (start, index)
         vals = np.empty((K, B + 1))
-        vals[:, :B] = G
-        vals[:, B] = -1.0
-        model = hs.HighsLp()
-        model.num_col_ = B + 1
-        model.num_row_ = K + 1
-        cost = np.zeros(B + 1)
-        cost[B] = 1.0
-        model.col_cost_ = cost
-        model.col_lower_ = np.concatenate([np.zeros(B), [-lp._inf]])
-        model.col_upper_ = np.concatenate([np.ones(B), [lp._inf]])
-        model.row_lower_ = np.concatenate([np.full(K, -lp._inf), [1.0]])
-        model.row_upper_ = np.concatenate([np.zeros(K), [1.0]])
-        model.a_matrix_.format_ = hs.MatrixFormat.kRowwise
-        model.a_matrix_.num_col_ = B + 1
-        model.a_matrix_.num_row_ = K + 1
-        model.a_matrix_.start_ = idx[0]
-        model.a_matrix_.index_ = idx[1]
-        model.a_matrix_.value_ = np.concatenate([vals.reshape(-1), np.ones(B)])
+        vals[:, :B] = -G
+        vals[:, B] = 1.0
+        cost = np.zeros(K + 1)
+        cost[K] = 1.0
+        inf = lp._inf
         h = lp.h
         h.clearSolver()
-        h.passModel(model)
+        # column-wise: K columns mu_k with entries -G[k, :] and 1, then the column v
+        h.passModel(K + 1, B + 1, K * (B + 1) + B, int(hs.MatrixFormat.kColwise),
+                    int(hs.ObjSense.kMaximize), 0.0, cost,
+                    np.concatenate([np.zeros(K), [-inf]]), np.concatenate([np.ones(K), [inf]]),
+                    np.concatenate([np.full(B, -inf), [1.0]]), np.concatenate([np.zeros(B), [1.0]]),
+                    idx[0][:-1], idx[1], np.concatenate([vals.reshape(-1), np.ones(B)]),
+                    self._continuous(K + 1))
         h.run()
         if h.getModelStatus() != hs.HighsModelStatus.kOptimal:
             lp.failures += 1
             return None
         sol = h.getSolution()
-        lam = np.clip(np.asarray(sol.col_value, dtype=np.float64)[:B], 0.0, None)
-        duals = np.asarray(sol.row_dual, dtype=np.float64)[:K]
-        mu = np.abs(duals)
+        mu = np.clip(np.asarray(sol.col_value, dtype=np.float64)[:K], 0.0, None)
         s = float(mu.sum())
         mu = mu / s if s > 0 else np.full(K, 1.0 / K)
+        lam = np.abs(np.asarray(sol.row_dual, dtype=np.float64)[:B])
         bound = self.bound(G, lam)
         if not math.isfinite(bound):
             lp.failures += 1
             return None
         return mu, lam, bound
+
+    def _continuous(self, n: int) -> NDArray[np.int32]:
+        arr = self._integrality.get(n)
+        if arr is None:
+            arr = self._integrality[n] = np.zeros(n, dtype=np.int32)
+        return arr
 
     def joint(self, Vs: Sequence[NDArray[np.float64]], mu: NDArray[np.float64]) -> NDArray[np.float64]:
         """The joint distribution ``sum_k mu_k v^k_1 (x) .. (x) v^k_T``, flat (length J)."""
@@ -1218,8 +1221,8 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any],
                 continue
             _, cm = relax.split(cz)
             # primal: the relaxation's marginals with the last member's exact best response
-            # (every fourth node: the incumbent is usually found early and the LPs cost time)
-            if state["nodes"] % 4 == 0:
+            # (every _PRIMAL_EVERY-th node: the incumbent is usually found early, the LPs cost time)
+            if state["nodes"] % _PRIMAL_EVERY == 0:
                 cand = [np.clip(x, l_, u_) for x, l_, u_ in zip(cm, clo, cup, strict=True)]
                 cand = [x / x.sum() if x.sum() > 0 else np.full(x.size, 1.0 / x.size) for x in cand]
                 cand[-1] = primal.best_response(cand, T - 1)
