@@ -44,6 +44,7 @@ sys.path.insert(0, str(ROOT))
 
 import teamgames as tg  # noqa: E402
 from teamgames.decentralized import (  # noqa: E402
+    _STAGE_STORE,
     solve_decentralized,
     solve_stage_decentralized,
     stage_value,
@@ -152,6 +153,7 @@ def bench_chain(repeats: int) -> dict[str, Any]:
     closed = Fraction(9, 10) ** 4 * q**5 / (1 - (1 - q) * Fraction(9, 10)) ** 5
     times, res = [], None
     for _ in range(repeats):
+        _STAGE_STORE.clear()  # a cold solve each time: no stage reused from an earlier run
         t0 = time.perf_counter()
         res = solve_decentralized(game)
         times.append(time.perf_counter() - t0)
@@ -163,6 +165,7 @@ def bench_chain(repeats: int) -> dict[str, Any]:
 
 def bench_large(n_states: int) -> dict[str, Any]:
     game = tg.random_game(n_states, [3, 3], 3, gamma=0.9, rng=0)
+    _STAGE_STORE.clear()
     t0 = time.perf_counter()
     res = solve_decentralized(game, time_limit=300)
     seconds = time.perf_counter() - t0

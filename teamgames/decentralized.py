@@ -1398,20 +1398,71 @@ def _branching_choice(relax: _Relaxation | _VertexRelaxation, z: NDArray[np.floa
 
 
 # ============================================================================ the stochastic solver
+_StoreEntry = tuple[float, float, tuple[tuple[Fraction, ...], ...], str, int]
+
+
+class _StageStore:
+    """A bounded, process-wide store of normalized stage solves (least recently used dropped).
+
+    Keyed by the members' action counts and the exact bytes of the normalized tensor ``Qn``; an
+    entry is ``(upper bound on val(Qn), gap reached, exact strategies, status, solve id)``.  The upper
+    bound is a proven bound on ``val(Qn)`` whoever computed it, so any later solve may map it back
+    (:class:`_StageCache`); the strategies are re-evaluated exactly on every use.  Entries that did
+    not reach the tolerance (time or node limit) are reused only within the solve that made them.
+    """
+
+    def __init__(self, max_entries: int = 1024) -> None:
+        from collections import OrderedDict
+
+        self.max_entries = max_entries
+        self._data: OrderedDict[tuple[tuple[int, ...], bytes], _StoreEntry] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: tuple[tuple[int, ...], bytes]) -> _StoreEntry | None:
+        with self._lock:
+            hit = self._data.get(key)
+            if hit is not None:
+                self._data.move_to_end(key)
+            return hit
+
+    def put(self, key: tuple[tuple[int, ...], bytes], entry: _StoreEntry) -> None:
+        with self._lock:
+            self._data[key] = entry
+            self._data.move_to_end(key)
+            while len(self._data) > self.max_entries:
+                self._data.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+
+_STAGE_STORE = _StageStore()
+_SOLVE_IDS = itertools.count(1)
+
+
 class _StageCache:
     """Stage solves up to an affine change of payoffs: ``val(alpha Q + beta) = alpha val(Q) + beta``.
 
     A stage ``Q`` is normalized to ``Qn = round((Q - min Q) / (max Q - min Q), 10)``; the normalized
-    problem is solved (or its earlier solve reused when it was solved tightly enough) and mapped
-    back.  The upper bound adds ``max |Q - (alpha Qn + beta)|`` (computed, plus a rounding margin),
-    since ``val`` is 1-Lipschitz in the sup norm; the lower bound is always the exact value of the
-    strategies on ``Q`` itself.
+    problem is solved (or its earlier solve reused when it was solved tightly enough, in this solve
+    or an earlier one of the process: :data:`_STAGE_STORE`) and mapped back.  The upper bound adds
+    ``max |Q - (alpha Qn + beta)|`` (computed, plus a rounding margin), since ``val`` is 1-Lipschitz
+    in the sup norm; the lower bound is always the exact value of the strategies on ``Q`` itself.
+    So a reused entry is exactly as sound as a fresh one: for ``alpha > 0``, ``val(alpha Qn + beta) =
+    alpha val(Qn) + beta``, and the certificate of ``Qn`` (an upper bound and strategies) transforms
+    with it.
     """
 
-    def __init__(self, dims: tuple[int, ...], rng: np.random.Generator) -> None:
+    def __init__(self, dims: tuple[int, ...], rng: np.random.Generator,
+                 store: _StageStore | None = None) -> None:
         self.dims = dims
         self.rng = rng
-        self.store: dict[bytes, tuple[float, float, tuple[tuple[Fraction, ...], ...], str]] = {}
+        self.store = _STAGE_STORE if store is None else store
+        self.solve_id = next(_SOLVE_IDS)
         self.hits = 0
         self.solves = 0
         self.nodes = 0
@@ -1436,14 +1487,14 @@ class _StageCache:
             return _float_below(ex), up, xs, ex, "optimal"
         Qn = np.round((Q - beta) / alpha, 10)
         err = float(np.abs(Q - (alpha * Qn + beta)).max()) + 8 * _EPS * (scale + alpha)
-        key = Qn.tobytes()
+        key = (self.dims, Qn.tobytes())
         # every stage is solved at the sweep's tightest normalized tolerance: a structure that
         # recurs in other states (or sweeps) with a larger spread is then already solved well enough
         need = max(min(abs_tol / alpha, repeat_tol), 1e-11)
         hit = self.store.get(key)
-        if hit is not None and (hit[1] <= need or hit[3] != "optimal"):
+        if hit is not None and (hit[1] <= need or (hit[3] != "optimal" and hit[4] == self.solve_id)):
             self.hits += 1
-            upper_n, _, xs, status = hit
+            upper_n, _, xs, status, _ = hit
         else:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
@@ -1455,7 +1506,8 @@ class _StageCache:
             self.nodes += sol.nodes
             upper_n, xs, status = sol.upper, sol.exact_strategies, sol.status
             if hit is None or sol.upper - sol.lower <= hit[1] or status == "optimal":
-                self.store[key] = (upper_n, max(sol.upper - sol.lower, 0.0), xs, status)
+                self.store.put(key, (upper_n, max(sol.upper - sol.lower, 0.0), xs, status,
+                                     self.solve_id))
         ex = _exact_value(Qt, xs)
         upper = alpha * upper_n + beta + err
         upper += 4 * _EPS * (abs(alpha * upper_n) + abs(beta) + abs(upper))

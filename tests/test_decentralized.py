@@ -412,3 +412,41 @@ def test_polish_never_lowers_the_incumbent():
         # the best profile's value is what it claims to be
         assert primal.best is not None
         assert dec.stage_value(Q, primal.best) == primal.best_value
+
+
+# ============================================================================ the process-wide store
+def test_stage_store_reuse_is_identical_to_a_fresh_solve():
+    game = tg.chain(2, 3, 2, Fraction(1, 2))
+    dec._STAGE_STORE.clear()
+    fresh = dec.solve_decentralized(game)
+    again = dec.solve_decentralized(game)           # every stage now comes from the store
+    assert fresh.info["stage_solves"] >= 1
+    assert again.info["stage_solves"] == 0 and again.info["stage_cache_hits"] >= 1
+    dec._STAGE_STORE.clear()
+    cold = dec.solve_decentralized(game)
+    for res in (again, cold):
+        assert (res.lower, res.upper, res.exact, res.status) == (
+            fresh.lower, fresh.upper, fresh.exact, fresh.status)
+        for a, b in zip(res.team_policy.marginals, fresh.team_policy.marginals, strict=True):
+            assert np.array_equal(np.asarray(a), np.asarray(b))
+    # another discount of the same chain: its stages are affine images of the same stage
+    other = dec.solve_decentralized(tg.chain(2, 3, 2, Fraction(3, 4)))
+    assert other.info["stage_solves"] == 0
+    assert other.lower <= float(chain_dec_value(2, 3, 2, Fraction(3, 4))) <= other.upper
+
+
+def test_stage_store_is_bounded_and_keeps_only_tight_entries_across_solves():
+    store = dec._StageStore(max_entries=2)
+    for k in range(3):
+        store.put(((2,), bytes([k])), (1.0, 0.0, ((Fraction(1), Fraction(0)),), "optimal", 1))
+    assert len(store) == 2 and store.get(((2,), bytes([0]))) is None
+    # a time-limited entry of another solve is not reused: the stage is solved again
+    Q = agreement(2, 2).reshape(4, 2)
+    loose = (1.0, 0.5, ((Fraction(1), Fraction(0)), (Fraction(1), Fraction(0))), "time_limit", -1)
+    qn = np.round((Q - Q.min()) / (Q.max() - Q.min()), 10)
+    store.put(((2, 2), qn.tobytes()), loose)
+    cache = dec._StageCache((2, 2), np.random.default_rng(0), store)
+    lo, up, xs, ex, st = cache.solve(Q, abs_tol=1e-8, incumbent=[np.full(2, 0.5)] * 2,
+                                     deadline=float("inf"), repeat_tol=1e-8)
+    assert cache.solves == 1 and st == "optimal"
+    assert lo <= 0.25 <= up and up - lo <= 1e-7
