@@ -753,9 +753,14 @@ class _VertexRelaxation:
         return X[first]
 
     def game(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]
-             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
-        """The vertices of each member's box and the vertex game ``G``, shape ``(K, B)``."""
+             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]] | None:
+        """The vertices of each member's box and the vertex game ``G``, shape ``(K, B)``.
+
+        None when some member's box yields no vertex (it meets the simplex only within rounding).
+        """
         Vs = [self.vertices(lo, up) for lo, up in zip(lows, ups, strict=True)]
+        if any(V.shape[0] == 0 for V in Vs):
+            return None
         G = self.Qt
         for V in Vs:  # contracting the leading action axis appends that member's vertex axis last
             G = np.tensordot(G, V, axes=([0], [1]))
@@ -1078,14 +1083,15 @@ def solve_stage_decentralized(
     lows = [np.zeros(m) for m in dims]
     ups = [np.ones(m) for m in dims]
     _propagate(lows, ups, orders)
-    state = {"pruned_max": -_INF, "nodes": 1, "quick_prunes": 0}
+    state: dict[str, Any] = {"pruned_max": -_INF, "nodes": 1, "quick_prunes": 0}
 
     def evaluate(lo: list[NDArray[np.float64]], up: list[NDArray[np.float64]], hint: Any,
                  level: float) -> tuple[NDArray[np.float64] | None, float, Any] | None:
         """The box's relaxation: ``(z, bound, hint)``, ``(None, bound, hint)`` when the parent's
         multipliers already bound it below ``level``, or None when the LP failed."""
-        if isinstance(relax, _VertexRelaxation):
-            Vs, G = relax.game(lo, up)
+        game = relax.game(lo, up) if isinstance(relax, _VertexRelaxation) else None
+        if isinstance(relax, _VertexRelaxation) and game is not None:
+            Vs, G = game
             if hint is not None:
                 quick = relax.bound(G, hint)
                 if quick <= level:
@@ -1096,6 +1102,11 @@ def solve_stage_decentralized(
                 return None
             mu, lam, bnd = res_v
             return relax.joint(Vs, mu), bnd, lam
+        if isinstance(relax, _VertexRelaxation):  # a box too thin for the vertex enumeration
+            if "mccormick" not in state:
+                state["mccormick"] = _Relaxation(Qt, orders)
+            res_f = lp.solve(**state["mccormick"].build(lo, up), safe=True)
+            return None if res_f is None else (res_f[0][:relax.J], res_f[1], None)
         res_m = lp.solve(**relax.build(lo, up), safe=True, basis=hint)
         if res_m is None:
             return None
