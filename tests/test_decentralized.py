@@ -450,3 +450,35 @@ def test_stage_store_is_bounded_and_keeps_only_tight_entries_across_solves():
                                      deadline=float("inf"), repeat_tol=1e-8)
     assert cache.solves == 1 and st == "optimal"
     assert lo <= 0.25 <= up and up - lo <= 1e-7
+
+
+@pytest.mark.parametrize("dims", [(2, 2), (2, 3), (3, 2)])
+def test_bound_tightening_keeps_every_profile_above_the_level(dims):
+    # the tightened ranges hold every grid profile of the box that scores at least the level
+    rng = np.random.default_rng(10 + sum(dims))
+    lp = dec._LP()
+    for _ in range(5):
+        Q = rng.uniform(-1, 1, size=(*dims, 3))
+        lows, ups = [], []
+        for m in dims:
+            centre = rng.dirichlet(np.ones(m))
+            lo = np.clip(centre - rng.uniform(0.1, 0.5, m), 0, 1)
+            up = np.clip(centre + rng.uniform(0.1, 0.5, m), 0, 1)
+            assert dec._tighten(lo, up)
+            lows.append(lo)
+            ups.append(up)
+        grids = [_box_grid(lo, up, 40) for lo, up in zip(lows, ups, strict=True)]
+        vals = np.einsum("ga,hc,acb->ghb", grids[0], grids[1], Q).min(axis=2)
+        level = float(np.quantile(vals, 0.8))     # a level that a fifth of the grid reaches
+        vr = dec._VertexRelaxation(Q)
+        Vs, G = vr.game(lows, ups)
+        coords = [(k, c) for k in range(2) for c in range(dims[k])]
+        ranges = vr.coordinate_ranges(lp, Vs, G, coords, level)
+        g0, g1 = np.nonzero(vals >= level)
+        shrunk = False
+        for (k, c), r in zip(coords, ranges, strict=True):
+            assert r is not None
+            pts = grids[k][g0 if k == 0 else g1, c]
+            assert r[0] <= pts.min() and pts.max() <= r[1]
+            shrunk |= r[0] > lows[k][c] + 1e-9 or r[1] < ups[k][c] - 1e-9
+        assert shrunk  # and the tightening does something
