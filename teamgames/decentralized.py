@@ -1288,8 +1288,10 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any],
             continue
         i, a, cut = _branching_choice(relax, zz, lo, up, primal.best)
         if isinstance(relax, _VertexRelaxation):
-            # optimality-based bound tightening: cut away the profiles that score below the level
-            level = prune_level()
+            # optimality-based bound tightening: cut away the profiles that score below the
+            # incumbent (not the pruning level: the cut-away part's bound is then the incumbent's
+            # value, which keeps the reported upper bound as tight as the search made it)
+            level = primal.best_value
             game = relax.game(lo, up)
             coords = [(k, c) for k in range(T) for c in range(relax.dims[k])]
             lo = [x.copy() for x in lo]
@@ -1309,7 +1311,7 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any],
             elif changed and not _propagate(lo, up, relax.orders):
                 empty = True
             if changed:
-                # every profile cut away scores below the level
+                # every profile cut away scores below the incumbent
                 state["pruned_max"] = max(state["pruned_max"], level)
                 state["tightened"] = state.get("tightened", 0) + 1
                 if empty:
