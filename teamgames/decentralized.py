@@ -183,6 +183,11 @@ __all__ = [
 
 _EPS = float(np.finfo(np.float64).eps)
 _VERTEX_GAME_LIMIT = 8192
+# tightening rounds per box: repeated while they keep shrinking it.  With two members the search
+# is dominated by boxes next to a flat optimum (the cluster effect), which repeated tightening
+# shrinks far more cheaply than splitting; with more members one or two rounds pay off
+_TIGHTEN_ROUNDS = {2: 16}
+_TIGHTEN_ROUNDS_DEFAULT = 2
 # the relaxation's marginals seed a primal heuristic every this many nodes (the root's polished
 # local search usually finds the optimum already; the heuristic is a safety net)
 _PRIMAL_EVERY = 16
@@ -1292,24 +1297,7 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any],
             # incumbent (not the pruning level: the cut-away part's bound is then the incumbent's
             # value, which keeps the reported upper bound as tight as the search made it)
             level = primal.best_value
-            game = relax.game(lo, up)
-            coords = [(k, c) for k in range(T) for c in range(relax.dims[k])]
-            lo = [x.copy() for x in lo]
-            up = [x.copy() for x in up]
-            changed = False
-            empty = False
-            ranges = [] if game is None else relax.coordinate_ranges(state["lp"], game[0], game[1],
-                                                                      coords, level)
-            for (k, c), rng_kc in zip(coords, ranges, strict=True):
-                if rng_kc is not None and (rng_kc[0] > lo[k][c] or rng_kc[1] < up[k][c]):
-                    lo[k][c] = max(lo[k][c], rng_kc[0])
-                    up[k][c] = min(up[k][c], rng_kc[1])
-                    changed = True
-            if changed and not all(l_ <= u_ for lk, uk in zip(lo, up, strict=True)
-                                   for l_, u_ in zip(lk, uk, strict=True)):
-                empty = True
-            elif changed and not _propagate(lo, up, relax.orders):
-                empty = True
+            lo, up, changed, empty = _tighten_box(relax, state["lp"], lo, up, level)
             if changed:
                 # every profile cut away scores below the incumbent
                 state["pruned_max"] = max(state["pruned_max"], level)
@@ -1352,6 +1340,46 @@ def _branch_and_bound(heap: list[Any], state: dict[str, Any],
                         primal.polish(primal.best)
             push(cb, clo, cup, cz, cbasis)
     return "optimal"
+
+
+def _tighten_box(relax: _VertexRelaxation, lp: _LP, lo: Sequence[NDArray[np.float64]],
+                 up: Sequence[NDArray[np.float64]], level: float, *, rounds: int | None = None,
+                 enough: float = 0.8) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]],
+                                                bool, bool]:
+    """Optimality-based tightening of a box: ``(lows, ups, changed, empty)`` (copies).
+
+    Each round tightens every coordinate (:meth:`_VertexRelaxation.coordinate_ranges`) on the
+    current box; rounds repeat while the total edge length still shrinks below ``enough`` times
+    its value before the round.  ``empty`` means no profile of the box reaches ``level``.
+    """
+    lows = [x.copy() for x in lo]
+    ups = [x.copy() for x in up]
+    coords = [(k, c) for k in range(relax.T) for c in range(relax.dims[k])]
+    changed = False
+    if rounds is None:
+        rounds = _TIGHTEN_ROUNDS.get(relax.T, _TIGHTEN_ROUNDS_DEFAULT)
+    for _ in range(rounds):
+        game = relax.game(lows, ups)
+        if game is None:
+            break
+        before = sum(float((u - l_).sum()) for l_, u in zip(lows, ups, strict=True))
+        ranges = relax.coordinate_ranges(lp, game[0], game[1], coords, level)
+        moved = False
+        for (k, c), rng_kc in zip(coords, ranges, strict=True):
+            if rng_kc is not None and (rng_kc[0] > lows[k][c] or rng_kc[1] < ups[k][c]):
+                lows[k][c] = max(lows[k][c], rng_kc[0])
+                ups[k][c] = min(ups[k][c], rng_kc[1])
+                moved = True
+        if not moved:
+            break
+        changed = True
+        if any((l_ > u).any() for l_, u in zip(lows, ups, strict=True)) or not _propagate(
+                lows, ups, relax.orders):
+            return lows, ups, True, True
+        after = sum(float((u - l_).sum()) for l_, u in zip(lows, ups, strict=True))
+        if after > enough * before:
+            break
+    return lows, ups, changed, False
 
 
 def _exact_strategies(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]],
