@@ -188,6 +188,9 @@ _VERTEX_GAME_LIMIT = 8192
 # shrinks far more cheaply than splitting; with more members one or two rounds pay off
 _TIGHTEN_ROUNDS = {2: 16}
 _TIGHTEN_ROUNDS_DEFAULT = 2
+# after the first round only the coordinates that moved by more than this fraction of their
+# edge are tightened again (the others rarely move once their neighbours have)
+_RETIGHTEN = 0.05
 # the relaxation's marginals seed a primal heuristic every this many nodes (the root's polished
 # local search usually finds the optimum already; the heuristic is a safety net)
 _PRIMAL_EVERY = 16
@@ -986,6 +989,19 @@ class _Primal:
         pure[k] = 1.0
         if m == 1:
             return pure
+        if m == 2:
+            # max_p min_b p R[0, b] + (1 - p) R[1, b]: the maximum of a lower envelope of lines
+            # is at p = 0, p = 1 or where two lines cross, so those candidates are checked exactly
+            d = R[0] - R[1]
+            num = R[1][None, :] - R[1][:, None]
+            den = d[:, None] - d[None, :]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cross = num / den
+            cand = np.concatenate([[0.0, 1.0], cross[np.isfinite(cross) & (cross > 0) & (cross < 1)]])
+            vals = (cand[:, None] * R[0][None, :] + (1 - cand[:, None]) * R[1][None, :]).min(axis=1)
+            p = float(cand[int(np.argmax(vals))])
+            x2 = np.array([p, 1.0 - p])
+            return x2 if float((x2 @ R).min()) >= float(cols[k]) else pure
         x = np.clip(solve_stage_correlated(R).team, 0.0, None)
         s = x.sum()
         if not s > 0:
@@ -1348,9 +1364,11 @@ def _tighten_box(relax: _VertexRelaxation, lp: _LP, lo: Sequence[NDArray[np.floa
                                                 bool, bool]:
     """Optimality-based tightening of a box: ``(lows, ups, changed, empty)`` (copies).
 
-    Each round tightens every coordinate (:meth:`_VertexRelaxation.coordinate_ranges`) on the
-    current box; rounds repeat while the total edge length still shrinks below ``enough`` times
-    its value before the round.  ``empty`` means no profile of the box reaches ``level``.
+    Each round tightens coordinates (:meth:`_VertexRelaxation.coordinate_ranges`) on the current
+    box: all of them in the first round, then those that moved by more than ``_RETIGHTEN`` of their
+    edge in the round before; rounds repeat while the total edge length still shrinks below
+    ``enough`` times its value before the round.  ``empty`` means no profile of the box reaches
+    ``level``.  Skipping a coordinate only forgoes a tightening, so every choice here is sound.
     """
     lows = [x.copy() for x in lo]
     ups = [x.copy() for x in up]
@@ -1364,15 +1382,19 @@ def _tighten_box(relax: _VertexRelaxation, lp: _LP, lo: Sequence[NDArray[np.floa
             break
         before = sum(float((u - l_).sum()) for l_, u in zip(lows, ups, strict=True))
         ranges = relax.coordinate_ranges(lp, game[0], game[1], coords, level)
-        moved = False
+        moved_coords = []
         for (k, c), rng_kc in zip(coords, ranges, strict=True):
+            width = ups[k][c] - lows[k][c]
             if rng_kc is not None and (rng_kc[0] > lows[k][c] or rng_kc[1] < ups[k][c]):
                 lows[k][c] = max(lows[k][c], rng_kc[0])
                 ups[k][c] = min(ups[k][c], rng_kc[1])
-                moved = True
-        if not moved:
+                if ups[k][c] - lows[k][c] < (1.0 - _RETIGHTEN) * width:
+                    moved_coords.append((k, c))
+                changed = True
+        if not changed:
             break
-        changed = True
+        coords = moved_coords or coords
+
         if any((l_ > u).any() for l_, u in zip(lows, ups, strict=True)) or not _propagate(
                 lows, ups, relax.orders):
             return lows, ups, True, True

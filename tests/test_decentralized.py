@@ -482,3 +482,18 @@ def test_bound_tightening_keeps_every_profile_above_the_level(dims):
             assert r[0] <= pts.min() and pts.max() <= r[1]
             shrunk |= r[0] > lows[k][c] + 1e-9 or r[1] < ups[k][c] - 1e-9
         assert shrunk  # and the tightening does something
+
+
+def test_two_action_best_response_matches_the_matrix_game_lp():
+    # the closed form for two actions (lower envelope of lines) against the LP of the matrix game
+    rng = np.random.default_rng(8)
+    for _ in range(40):
+        B = int(rng.integers(1, 6))
+        Q = rng.uniform(-1, 1, size=(3, 2, B))      # the second member has two actions
+        primal = dec._Primal(Q)
+        xs = [rng.dirichlet(np.ones(3)), np.array([0.5, 0.5])]
+        x = primal.best_response(xs, 1)
+        R = primal.reduced(xs, 1)
+        assert x.shape == (2,) and abs(x.sum() - 1) < 1e-15 and (x >= 0).all()
+        lp = solve_stage_correlated(R)
+        assert float((x @ R).min()) >= lp.lower - 1e-12
