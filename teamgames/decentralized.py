@@ -886,7 +886,8 @@ class _VertexRelaxation:
                     np.concatenate([np.full(B, level), [1.0]]), np.concatenate([np.full(B, inf), [1.0]]),
                     start, index, vals.reshape(-1), self._continuous(K))
         slack = G - level                     # (K, B); nonnegative on average under mu
-        err = self.margin + 4 * _EPS * (abs(level) + float(np.abs(G).max()))
+        # G lambda-type sums of B + 1 terms and one subtraction: (B + 8) eps covers their rounding
+        err = self.margin + (B + 8) * _EPS * (abs(level) + float(np.abs(G).max()))
         cols = np.arange(K, dtype=np.int32)
         out: list[tuple[float, float] | None] = []
         for i, a in coords:
