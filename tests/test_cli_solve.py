@@ -208,13 +208,11 @@ def test_both_with_the_real_decentralized_solver_keeps_stdout_pure_json():
                            "--m", "2", "--n", "3", "--k", "2", "--gamma", "9/10", "--equilibrium",
                            "both", "--exact", "--format", "json", "--no-policy"],
                           capture_output=True, text=True, timeout=300)
-    if proc.returncode == 2 and "not supported" in proc.stderr:
-        pytest.skip("the decentralized solver has no exact mode in this checkout")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     cor, dec, ratio = data["correlated"], data["decentralized"], data["ratio"]
     assert cor["exact"] == "90/121"
     assert dec["lower"] <= cor["lower"] + 1e-12          # E_dec <= E_cor
     assert ratio["lower"] <= ratio["upper"]
-    if dec["exact"] is not None:
-        assert ratio["exact"] == str(Fraction(cor["exact"]) / Fraction(dec["exact"]))
+    assert dec["exact"] == "90/169"                       # gamma q^2 / (1 - (1 - q) gamma)^2, q = 1/4
+    assert ratio["exact"] == str(Fraction(cor["exact"]) / Fraction(dec["exact"]))

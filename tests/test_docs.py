@@ -103,8 +103,8 @@ def test_console_sessions_run_as_shown(page, tmp_path, monkeypatch):
     for cmd, expected in _sessions(text):
         argv = shlex.split(cmd)
         assert argv[0] == "teamgames", f"{page.name}: only teamgames commands run in the docs: {cmd}"
-        if argv[1] not in commands and argv[1] not in ("--help", "--version"):
-            pytest.skip(f"command {argv[1]!r} is not in this checkout")
+        assert argv[1] in commands or argv[1] in ("--help", "--version"), (
+            f"{page.name}: `{cmd}` names a command the CLI does not have")
         code, out, err = _run_cli(argv[1:])
         if expected.startswith("teamgames: error:"):  # a refusal shown on purpose: stderr, exit 2
             assert code == 2, f"{page.name}: `{cmd}` exited {code}, the page shows a refusal"

@@ -14,14 +14,8 @@ from hypothesis import strategies as st
 from teamgames import symbolic as sym
 from teamgames import verify as V
 from teamgames.cli import main
+from teamgames.decentralized import solve_decentralized
 from teamgames.errors import GameValidationError
-
-try:  # the decentralized stochastic solver is built in parallel; its checks need it
-    from teamgames.decentralized import solve_decentralized  # noqa: F401
-    HAVE_DEC = True
-except ImportError:
-    HAVE_DEC = False
-needs_dec = pytest.mark.skipif(not HAVE_DEC, reason="teamgames.decentralized.solve_decentralized not built yet")
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,7 +65,6 @@ def test_agreement_games() -> None:
     assert r.n_states == 1 and float(r.transition_matrix.sum()) == r.n_joint * r.adversary_actions
 
 
-@needs_dec
 def test_prop1_report_numbers() -> None:
     rep = V.verify_report("prop1", m=2, n=3, gamma=F(1, 2), dec_time=1.0)
     assert rep["consistent"], [c for c in rep["checks"] if not c["ok"]]
@@ -106,7 +99,6 @@ def test_a_disagreement_is_detected(monkeypatch: pytest.MonkeyPatch) -> None:
     assert not rep["consistent"]
 
 
-@needs_dec
 def test_cli_json_and_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["verify", "prop2", "--m", "2", "--n", "3", "--k", "2", "--gamma", "9/10",
                  "--format", "json"]) == 0
@@ -129,7 +121,6 @@ def test_cli_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
         assert err.count("\n") == 1
 
 
-@needs_dec
 def test_cli_text_all(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["verify", "all", "--m", "2", "--n", "3", "--k", "2", "--samples", "1"]) == 0
     out = capsys.readouterr().out
@@ -138,7 +129,6 @@ def test_cli_text_all(capsys: pytest.CaptureFixture[str]) -> None:
     assert "verdict: the toolkit's numbers agree" in out
 
 
-@needs_dec
 @given(m=st.integers(1, 2), n=st.integers(2, 3), k=st.integers(1, 3), j=st.integers(1, 19))
 @settings(max_examples=6)
 def test_closed_forms_against_both_solvers(m: int, n: int, k: int, j: int) -> None:
