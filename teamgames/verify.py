@@ -599,7 +599,14 @@ def _chain_report(group: str, m: int, n: int, k: int, gamma: Fraction | None, ch
     checks.add(step.statement, step.ok, step.detail)
     g0 = gamma if gamma is not None else DEFAULT_GAMMA
     grid = _grid(gamma)
-    per_gamma = [_chain_numerics(m, n, kk, g, checks, dec_time=dec_time / len(grid)) for g in grid]
+    # the decentralized budget is shared in order: time a solve leaves unused passes to the next
+    # ones (stages of one chain at another gamma are affine images of each other and are answered
+    # from the solver's certificate store, so later solves are usually quick)
+    per_gamma = []
+    deadline = time.perf_counter() + dec_time
+    for i, g in enumerate(grid):
+        share = max(0.05, (deadline - time.perf_counter()) / (len(grid) - i))
+        per_gamma.append(_chain_numerics(m, n, kk, g, checks, dec_time=share))
     thr = sym.strict_gap_threshold(m, n, kk)
     pb = sym.paper_bound_threshold(m, n, kk)
     r = sym.chain_ratio(m, n, kk, g0)
@@ -867,7 +874,7 @@ def _pou_report(m: int, n: int, checks: _Checks, *, seed: int, samples: int, dec
 
 
 def verify_report(proposition: str, *, m: int = 2, n: int = 3, k: int = 3, gamma: Any = None,
-                  dec_time: float = 1.0, seed: int = 0, samples: int = 5) -> dict[str, Any]:
+                  dec_time: float = 3.5, seed: int = 0, samples: int = 5) -> dict[str, Any]:
     """Run the proofs, the solvers and the closed-form comparisons of one proposition (or ``"all"``).
 
     Parameters
@@ -880,7 +887,8 @@ def verify_report(proposition: str, *, m: int = 2, n: int = 3, k: int = 3, gamma
         A discount in ``[0, 1)`` (Fraction, int or float); None: the symbolic statements for all
         ``gamma`` and numerics on :data:`DEFAULT_GAMMA_GRID`, headline numbers at :data:`DEFAULT_GAMMA`.
     dec_time
-        Seconds given to the decentralized solver (split over the discounts checked).
+        Time budget in seconds of the decentralized solves, shared over the discounts checked in
+        order (what one solve leaves unused passes to the next); a solve stops once certified.
     seed, samples
         Random games for ``prop3`` and ``pou``.
 

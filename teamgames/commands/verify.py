@@ -37,8 +37,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--gamma", type=parse_fraction_arg, default=None,
                    help="discount in [0, 1), e.g. 9/10; default: prove for all gamma, check numerics "
                         "on gamma in {1/2, 9/10}")
-    p.add_argument("--dec-time", type=float, default=1.0,
-                   help="seconds for the decentralized solver in total (default 1)")
+    p.add_argument("--dec-time", type=float, default=3.5,
+                   help="time budget in seconds for the decentralized solves in total; each stops as soon as its "
+                        "interval is certified (default 3.5)")
     p.add_argument("--samples", type=int, default=5, help="random games for prop3/pou (default 5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random games (default 0)")
     add_format_option(p)
