@@ -456,7 +456,10 @@ def nonnegativity_certificate(expr: Any, substitution: dict[Any, Any], variables
         Whether the certificate was found, and the factored ``N / D`` it rests on.
     """
     sp = _sympy()
-    e = sp.together(sp.sympify(expr).subs(substitution))
+    if not isinstance(expr, (sp.Basic, int, Fraction)):  # never parse text: expressions are built in code
+        raise TypeError(f"expr: expected a SymPy expression or an exact number, got {type(expr).__name__}")
+    base = expr if isinstance(expr, sp.Basic) else sp.Rational(expr.numerator, expr.denominator)
+    e = sp.together(base.subs(substitution))
     num, den = sp.fraction(e)
     num, den = sp.expand(num), sp.expand(den)
     pn, pd = sp.Poly(num, *variables), sp.Poly(den, *variables)
