@@ -24,6 +24,12 @@ __all__ = [
     "format_table",
     "jsonable",
     "native_stdout_to_stderr",
+    "int_at_least",
+    "finite_float",
+    "positive_int",
+    "nonnegative_int",
+    "positive_float",
+    "nonnegative_float",
 ]
 
 FAMILIES = ("prop1", "chain", "random", "normal-form")
@@ -57,24 +63,43 @@ def parse_fraction_arg(text: str) -> Any:
         return v
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return v
+def int_at_least(low: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer ``>= low`` (``int_at_least(1)`` for counts)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{text!r} must be at least {low}")
+        return v
+
+    return parse
 
 
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 0")
-    return v
+def finite_float(*, positive: bool) -> Callable[[str], float]:
+    """An argparse ``type``: a finite float, ``> 0`` when ``positive`` else ``>= 0``."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(v) or v < 0 or (positive and v == 0):
+            need = "a positive finite number" if positive else "a finite number >= 0"
+            raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
+        return v
+
+    return parse
+
+
+#: Counts (``>= 1``) and seeds (``>= 0``).
+positive_int = int_at_least(1)
+nonnegative_int = int_at_least(0)
+#: Tolerances and time limits (``> 0``), rates and weights (``>= 0``).
+positive_float = finite_float(positive=True)
+nonnegative_float = finite_float(positive=False)
 
 
 def _int_list(text: str) -> list[int]:
@@ -94,15 +119,15 @@ def add_game_source(p: argparse.ArgumentParser, *, positional: bool = True) -> N
                        help=f"a teamgames.game/1 JSON file, or a family name ({', '.join(FAMILIES)})")
     g = p.add_argument_group("built-in family")
     g.add_argument("--family", choices=FAMILIES, help="build the game from a family")
-    g.add_argument("--m", type=_positive_int, help="actions per agent (prop1, chain)")
-    g.add_argument("--n", type=_positive_int, help="agents counting the adversary (prop1, chain)")
-    g.add_argument("--k", type=_positive_int, help="chain length (chain)")
+    g.add_argument("--m", type=positive_int, help="actions per agent (prop1, chain)")
+    g.add_argument("--n", type=positive_int, help="agents counting the adversary (prop1, chain)")
+    g.add_argument("--k", type=positive_int, help="chain length (chain)")
     g.add_argument("--gamma", type=parse_fraction_arg, help="discount in [0, 1), e.g. 9/10 or 0.9")
-    g.add_argument("--states", type=_positive_int, help="number of states (random)")
+    g.add_argument("--states", type=positive_int, help="number of states (random)")
     g.add_argument("--team-actions", type=_int_list, help="members' action counts, e.g. 3,3,3 (random)")
-    g.add_argument("--adversary-actions", type=_positive_int, help="adversary action count (random)")
-    g.add_argument("--successors", type=_positive_int, help="successors per row, sparse (random)")
-    g.add_argument("--seed", type=_seed, default=None, help="seed for random games (an integer >= 0)")
+    g.add_argument("--adversary-actions", type=positive_int, help="adversary action count (random)")
+    g.add_argument("--successors", type=positive_int, help="successors per row, sparse (random)")
+    g.add_argument("--seed", type=nonnegative_int, default=None, help="seed for random games (an integer >= 0)")
     g.add_argument("--payoff", help="payoff JSON file (normal-form): nested list [m_1..m_T, m_adv]")
 
 

@@ -29,7 +29,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import add_format_option, add_game_source, emit, native_stdout_to_stderr
+from ._common import (
+    add_format_option,
+    add_game_source,
+    emit,
+    native_stdout_to_stderr,
+    nonnegative_float,
+    positive_int,
+)
 
 __all__ = ["add_parser", "run"]
 
@@ -52,24 +59,6 @@ def _member(text: str) -> int | None:
 
 
 
-def _nonneg(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a number >= 0")
-    return v
-
-
-def _pos_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return v
 
 
 def add_parser(sub: Any) -> None:
@@ -84,18 +73,18 @@ def add_parser(sub: Any) -> None:
                    help="q: independent Q-learning; q-mi: with the MI term; pg: IPGmax (default q)")
     p.add_argument("--adversary", choices=_ADVERSARIES, default="best-response",
                    help="training opposition (default best-response)")
-    p.add_argument("--signal", type=_pos_int, default=1, metavar="K",
+    p.add_argument("--signal", type=positive_int, default=1, metavar="K",
                    help="levels of the shared signal z (1: no signal; default 1)")
-    p.add_argument("--mi", type=_nonneg, default=0.0, metavar="LAMBDA",
+    p.add_argument("--mi", type=nonnegative_float, default=0.0, metavar="LAMBDA",
                    help="weight lambda_I of the mutual-information term (default 0; q-mi: 0.1)")
-    p.add_argument("--steps", type=_pos_int, default=None,
+    p.add_argument("--steps", type=positive_int, default=None,
                    help="environment steps (q, q-mi; default 1000000) or iterations (pg; default 3000)")
-    p.add_argument("--mistake-rate", type=_nonneg, default=0.3,
+    p.add_argument("--mistake-rate", type=nonnegative_float, default=0.3,
                    help="probability of a mistake per step for the mistake models (default 0.3)")
     p.add_argument("--mistake-member", type=_member, default=0,
                    help="the mistaken member's index, or 'random' (default 0)")
-    p.add_argument("--n-envs", type=_pos_int, default=256, help="parallel episodes (default 256)")
-    p.add_argument("--eval-points", type=_pos_int, default=40,
+    p.add_argument("--n-envs", type=positive_int, default=256, help="parallel episodes (default 256)")
+    p.add_argument("--eval-points", type=positive_int, default=40,
                    help="points of the learning curve (default 40)")
     p.add_argument("--out", metavar="RUN.json", help="write the run (curve, values, policy) here")
     add_format_option(p)

@@ -26,6 +26,7 @@ from ._common import (
     format_table,
     game_from_args,
     native_stdout_to_stderr,
+    positive_float,
 )
 
 __all__ = ["add_parser", "run", "ratio_interval"]
@@ -37,14 +38,6 @@ TEXT_STATE_LIMIT = 20
 
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
-    return v
 
 
 def add_parser(sub: Any) -> None:
@@ -63,7 +56,7 @@ def add_parser(sub: Any) -> None:
                    help="which value to compute (default: correlated)")
     p.add_argument("--exact", action="store_true",
                    help="prove the exact rational value (rational games only, e.g. --gamma 9/10)")
-    p.add_argument("--tol", type=_positive_float, default=1e-8,
+    p.add_argument("--tol", type=positive_float, default=1e-8,
                    help="target width of the certified interval (default: 1e-8)")
     p.add_argument("--method", choices=("strategy", "value"), default="strategy",
                    help="correlated outer method: strategy iteration (Hoffman-Karp, Newton-accelerated) "
@@ -71,7 +64,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--backend", choices=("simplex", "highs", "clarabel"), default="simplex",
                    help="correlated stage LP backend (default: simplex, a batched NumPy simplex "
                         "checked by its duality gap with HiGHS as fallback)")
-    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="SECONDS",
+    p.add_argument("--time-limit", type=positive_float, default=None, metavar="SECONDS",
                    help="stop after this many seconds with the certified interval reached so far")
     p.add_argument("--max-iter", type=int, default=None, help="outer iterations (correlated)")
     p.add_argument("--no-policy", action="store_true",

@@ -12,12 +12,14 @@ import argparse
 from typing import Any
 
 from ._common import (
-    _positive_int,
     add_format_option,
     emit,
     format_table,
     native_stdout_to_stderr,
+    nonnegative_int,
     parse_fraction_arg,
+    positive_float,
+    positive_int,
 )
 
 __all__ = ["add_parser", "run", "render_text"]
@@ -30,18 +32,18 @@ def add_parser(sub: Any) -> None:
                     "the closed forms against the solvers and report each claim's status.")
     p.add_argument("proposition", choices=("prop1", "prop2", "prop3", "pou", "all"),
                    help="which claims to verify")
-    p.add_argument("--m", type=_positive_int, default=2, help="actions per agent (default 2)")
-    p.add_argument("--n", type=_positive_int, default=3,
+    p.add_argument("--m", type=positive_int, default=2, help="actions per agent (default 2)")
+    p.add_argument("--n", type=positive_int, default=3,
                    help="agents counting the adversary, >= 2 (default 3)")
-    p.add_argument("--k", type=_positive_int, default=3, help="chain length for prop2/prop3 (default 3)")
+    p.add_argument("--k", type=positive_int, default=3, help="chain length for prop2/prop3 (default 3)")
     p.add_argument("--gamma", type=parse_fraction_arg, default=None,
                    help="discount in [0, 1), e.g. 9/10; default: prove for all gamma, check numerics "
                         "on gamma in {1/2, 9/10}")
-    p.add_argument("--dec-time", type=float, default=3.5,
+    p.add_argument("--dec-time", type=positive_float, default=3.5,
                    help="time budget in seconds for the decentralized solves in total; each stops as soon as its "
                         "interval is certified (default 3.5)")
-    p.add_argument("--samples", type=int, default=5, help="random games for prop3/pou (default 5)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random games (default 0)")
+    p.add_argument("--samples", type=positive_int, default=5, help="random games for prop3/pou (default 5)")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the random games (default 0)")
     add_format_option(p)
     p.set_defaults(run=run)
 
