@@ -379,36 +379,47 @@ def _exact_rows(game: TeamGame) -> list[dict[int, Fraction]]:
     return [dict(r) for r in game.exact.transition_row_lists(n_rows)]
 
 
-def _exact_adversary_mdp(game: TeamGame, pi_ex: NDArray[np.object_]
-                         ) -> tuple[list[list[Fraction]], list[list[dict[int, Fraction]]]]:
-    assert game.exact is not None
+def _exact_mixed_mdp(game: TeamGame, weights: NDArray[np.object_], *, mix_team: bool
+                     ) -> tuple[list[list[Fraction]], list[list[dict[int, Fraction]]]]:
+    """The exact MDP left when one side's stationary policy is fixed and mixed out.
+
+    ``mix_team=True``: ``weights`` is the team's joint policy ``(S, J)`` and the MDP's actions are
+    the adversary's ``b``; ``mix_team=False``: ``weights`` is the adversary's policy ``(S, B)`` and
+    the actions are the team's joint actions ``j``.  Returns rewards ``[s][action]`` and transition
+    rows ``[s][action] -> {s': p}``, all in Fractions.
+    """
+    if game.exact is None:
+        raise GameValidationError("the game has no exact rational data")
     S, J, B = game.n_states, game.n_joint, game.adversary_actions
+    n_mixed, n_actions = (J, B) if mix_team else (B, J)
     R = game.exact.reward
     prow = _exact_rows(game)
     r_out: list[list[Fraction]] = []
     p_out: list[list[dict[int, Fraction]]] = []
     for s in range(S):
-        support = [j for j in range(J) if pi_ex[s, j]]
-        r_out.append([sum((pi_ex[s, j] * R[s, j, b] for j in support), Fraction(0)) for b in range(B)])
-        p_out.append([_exact.mix_rows((pi_ex[s, j], prow[(s * J + j) * B + b]) for j in support)
-                      for b in range(B)])
+        support = [u for u in range(n_mixed) if weights[s, u]]
+        rewards: list[Fraction] = []
+        rows: list[dict[int, Fraction]] = []
+        for a in range(n_actions):
+            # (weight, j, b) for every mixed-out action u in the support
+            terms = [(weights[s, u], *((u, a) if mix_team else (a, u))) for u in support]
+            rewards.append(sum((w * R[s, j, b] for w, j, b in terms), Fraction(0)))
+            rows.append(_exact.mix_rows((w, prow[(s * J + j) * B + b]) for w, j, b in terms))
+        r_out.append(rewards)
+        p_out.append(rows)
     return r_out, p_out
+
+
+def _exact_adversary_mdp(game: TeamGame, pi_ex: NDArray[np.object_]
+                         ) -> tuple[list[list[Fraction]], list[list[dict[int, Fraction]]]]:
+    """The adversary's exact MDP against the team's joint policy ``pi_ex`` (S, J)."""
+    return _exact_mixed_mdp(game, pi_ex, mix_team=True)
 
 
 def _exact_team_mdp(game: TeamGame, y_ex: NDArray[np.object_]
                     ) -> tuple[list[list[Fraction]], list[list[dict[int, Fraction]]]]:
-    assert game.exact is not None
-    S, J, B = game.n_states, game.n_joint, game.adversary_actions
-    R = game.exact.reward
-    prow = _exact_rows(game)
-    r_out: list[list[Fraction]] = []
-    p_out: list[list[dict[int, Fraction]]] = []
-    for s in range(S):
-        support = [b for b in range(B) if y_ex[s, b]]
-        r_out.append([sum((y_ex[s, b] * R[s, j, b] for b in support), Fraction(0)) for j in range(J)])
-        p_out.append([_exact.mix_rows((y_ex[s, b], prow[(s * J + j) * B + b]) for b in support)
-                      for j in range(J)])
-    return r_out, p_out
+    """The team's exact MDP (over joint actions) against the adversary's policy ``y_ex`` (S, B)."""
+    return _exact_mixed_mdp(game, y_ex, mix_team=False)
 
 
 def _initial_exact(game: TeamGame, values: list[Fraction]) -> Fraction:
