@@ -48,6 +48,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _docs import replace_section  # noqa: E402  (bench/ is the script's directory)
+
 import teamgames as tg  # noqa: E402
 from teamgames.correlated import solve_correlated  # noqa: E402
 
@@ -232,17 +234,7 @@ def update_docs(text: str) -> None:
             "The baseline is Shapley value iteration with one new cvxpy LP (HiGHS) per state per sweep, "
             "implemented in the benchmark; teamgames runs `solve_correlated` with its defaults and "
             "certifies its interval.\n\n" + text + "\n")
-    if DOCS.exists():
-        old = DOCS.read_text()
-        if SECTION in old:
-            start = old.index(SECTION)
-            nxt = old.find("\n## ", start + len(SECTION))
-            new = old[:start] + body + ("" if nxt == -1 else "\n" + old[nxt + 1:])
-        else:
-            new = old.rstrip("\n") + "\n\n" + body
-    else:
-        new = "# Benchmarks\n\n" + body
-    DOCS.write_text(new)
+    replace_section(SECTION, body, DOCS)
 
 
 def main(argv: list[str] | None = None) -> int:

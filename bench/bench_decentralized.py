@@ -29,7 +29,6 @@ import itertools
 import json
 import os
 import platform
-import re
 import statistics
 import sys
 import time
@@ -41,6 +40,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _docs import replace_section  # noqa: E402  (bench/ is the script's directory)
 
 import teamgames as tg  # noqa: E402
 from teamgames.decentralized import (  # noqa: E402
@@ -233,13 +234,7 @@ def write_docs_section(text: str) -> None:
              "`bench/results/bench_decentralized.json`), teamgames and SCIP on the same stage "
              "problems in the same run.\n\n")
     section = intro + text + "\n"
-    doc = DOCS.read_text() if DOCS.exists() else "# Benchmarks\n"
-    pattern = re.compile(rf"^{re.escape(HEADING)}\n.*?(?=^## |\Z)", re.S | re.M)
-    if pattern.search(doc):
-        doc = pattern.sub(lambda _m: section + "\n", doc, count=1).rstrip("\n") + "\n"
-    else:
-        doc = doc.rstrip("\n") + "\n\n" + section
-    DOCS.write_text(doc)
+    replace_section(HEADING, section, DOCS)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -38,6 +38,8 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _docs import replace_section  # noqa: E402  (bench/ is the script's directory)
+
 from teamgames.commands._common import format_table  # noqa: E402
 from teamgames.sweep import parse_sweep_config, read_sweep, run_sweep  # noqa: E402
 
@@ -199,15 +201,7 @@ def _update_docs(result: dict, table: str) -> None:
         "same rows. The Dask time includes the cluster's scheduling of each task but not its start-up.",
         "",
     ])
-    # the section runs from its heading to the next "## " heading (the convention of every bench script)
-    text = DOCS.read_text(encoding="utf-8") if DOCS.exists() else "# Benchmarks\n"
-    if SECTION in text:
-        start = text.index(SECTION)
-        nxt = text.find("\n## ", start + len(SECTION))
-        text = text[:start] + section + ("" if nxt == -1 else "\n" + text[nxt + 1:])
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    DOCS.write_text(text, encoding="utf-8")
+    replace_section(SECTION, section, DOCS)
 
 
 if __name__ == "__main__":
