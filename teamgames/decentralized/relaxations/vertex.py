@@ -131,8 +131,14 @@ class VertexRelaxation:
         return Vs, np.ascontiguousarray(np.moveaxis(G, 0, -1).reshape(-1, self.B))
 
     def size(self) -> int:
-        """An upper bound on the number of vertex profiles of any box (before deduplication)."""
-        return math.prod(self._patterns[m][0].shape[0] if m > 1 else 1 for m in self.dims)
+        """An upper bound on the number of vertex profiles of any box.
+
+        A vertex of ``{x : l <= x <= u, sum x = 1}`` lies on an edge of the box ``[l, u]`` that the
+        hyperplane ``sum x = 1`` cuts, and a hyperplane cuts at most ``ceil(m/2) C(m, floor(m/2))``
+        edges of an ``m``-cube (O'Neil 1971; a box is combinatorially a cube): 6 for ``m = 3``, 12
+        for ``m = 4``, where the ``m 2^(m-1)`` patterns of :meth:`vertices` number 12 and 32.
+        """
+        return math.prod(-(-m // 2) * math.comb(m, m // 2) if m > 1 else 1 for m in self.dims)
 
     def bound(self, G: NDArray[np.float64], lam: NDArray[np.float64]) -> float:
         """The rounding-safe bound ``max_k sum_b lambda_b G[k, b]`` for any nonnegative ``lam``."""

@@ -1,0 +1,81 @@
+"""The general stage solver on teams of three or more members: closed forms, vertex counts, brute force."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+import teamgames.decentralized as dec
+from teamgames.decentralized.relaxations import VERTEX_GAME_LIMIT, VertexRelaxation, make_relaxation
+
+
+def agreement(m: int, T: int) -> np.ndarray:
+    """Payoff 1 iff every member plays the adversary's action."""
+    Q = np.zeros([m] * T + [m])
+    for b in range(m):
+        Q[(b,) * (T + 1)] = 1.0
+    return Q
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+def test_vertex_count_bound_holds_on_random_boxes_and_is_attained(m):
+    """A hyperplane cuts at most ceil(m/2) C(m, floor(m/2)) edges of an m-cube (O'Neil 1971), so no
+    box meets the simplex in more vertices; the middle slice of a cube attains it."""
+    bound = -(-m // 2) * math.comb(m, m // 2)
+    vr = VertexRelaxation(np.zeros((m, 2)))
+    assert vr.size() == bound
+    rng = np.random.default_rng(m)
+    for _ in range(300):
+        lo = rng.uniform(0.0, 0.5, m) * rng.integers(0, 2, m)
+        up = np.minimum(1.0, lo + rng.uniform(0.0, 0.8, m))
+        if lo.sum() > 1 or up.sum() < 1:
+            continue
+        V = vr.vertices(lo, up)
+        assert np.allclose(V.sum(axis=1), 1.0) and len(V) <= bound
+    # the slice through the middle edges of the cube [0, w]^m: floor(m/2) coordinates at w, one
+    # at w/2, the rest at 0, with w = 1 / (floor(m/2) + 1/2); m C(m - 1, floor(m/2)) vertices
+    V = vr.vertices(np.zeros(m), np.full(m, 1.0 / (m // 2 + 0.5)))
+    assert len(V) == m * math.comb(m - 1, m // 2) == bound
+
+
+@pytest.mark.parametrize("dims", [(3, 3, 3), (4, 4, 4), (3, 3, 3, 3), (2, 3, 4), (2, 2, 2, 2, 2)])
+def test_small_teams_get_the_vertex_game(dims):
+    """Three or more members with up to four actions each stay within the vertex game's limit."""
+    Q = np.zeros(dims + (3,))
+    relax = make_relaxation(Q)
+    assert relax.name == "vertex"
+    assert math.prod(-(-m // 2) * math.comb(m, m // 2) for m in dims) <= VERTEX_GAME_LIMIT
+
+
+@pytest.mark.slow
+def test_three_by_four_agreement_stage_closed_form():
+    """max_x min_b prod_i x_i(b) = m^-T at uniform play (AM-GM in every member), here 1/64."""
+    tol = 1e-4
+    sol = dec.solve_stage_decentralized(agreement(4, 3), tol=tol)
+    assert sol.status == "optimal"
+    assert sol.lower <= 1 / 64 <= sol.upper
+    assert sol.upper - sol.lower <= tol
+    assert sol.info["relaxation"] == "vertex"
+    assert sol.exact_lower <= Fraction(1, 64)
+
+
+@pytest.mark.slow
+def test_four_member_noisy_agreement_brackets_every_grid_profile():
+    """Brute force: no profile of a grid scores above the certified upper bound, and the returned
+    strategies score the certified lower bound."""
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(0.0, 0.1, (3, 3, 3, 3, 3))
+    for a in range(3):
+        Q[(a,) * 5] += 1.0
+    sol = dec.solve_stage_decentralized(Q, tol=1e-6)
+    assert sol.status == "optimal" and sol.upper - sol.lower <= 1e-6
+    grid = [np.array(p) / 4 for p in itertools.product(range(5), repeat=3) if sum(p) == 4]
+    best = -np.inf
+    for xs in itertools.product(grid, repeat=4):
+        best = max(best, dec.stage_value(Q, list(xs)))
+    assert best <= sol.upper + 1e-12
+    assert abs(dec.stage_value(Q, list(sol.strategies)) - sol.lower) <= 1e-9
