@@ -79,3 +79,42 @@ def test_four_member_noisy_agreement_brackets_every_grid_profile():
         best = max(best, dec.stage_value(Q, list(xs)))
     assert best <= sol.upper + 1e-12
     assert abs(dec.stage_value(Q, list(sol.strategies)) - sol.lower) <= 1e-9
+
+
+def test_tightening_on_a_subset_of_vertex_profiles_keeps_every_profile_above_the_level():
+    """The LPs over a few vertex profiles give multipliers whose bounds, evaluated over all of them,
+    still hold every sampled profile of a three-member box that scores at least the level."""
+    from teamgames.decentralized.lp import LPKernel
+    from teamgames.decentralized.tightening import coordinate_ranges, tighten_simplex
+
+    rng = np.random.default_rng(21)
+    lp = LPKernel()
+    dims = (3, 3, 3)
+    checked = 0
+    for _ in range(4):
+        Q = rng.uniform(0.0, 1.0, size=(*dims, 3))
+        lows, ups = [], []
+        for m in dims:
+            centre = rng.dirichlet(np.ones(m))
+            lo = np.clip(centre - rng.uniform(0.1, 0.4, m), 0, 1)
+            up = np.clip(centre + rng.uniform(0.1, 0.4, m), 0, 1)
+            assert tighten_simplex(lo, up)
+            lows.append(lo)
+            ups.append(up)
+        vr = VertexRelaxation(Q)
+        Vs, G = vr.game(lows, ups)
+        # profiles of the box: random convex combinations of each member's vertices
+        samples = [[rng.dirichlet(np.full(V.shape[0], 0.3)) @ V for V in Vs] for _ in range(4000)]
+        vals = np.array([dec.stage_value(Q, xs) for xs in samples])
+        level = float(np.quantile(vals, 0.9))
+        columns = np.argsort(-G.sum(axis=1))[: max(8, G.shape[0] // 4)]
+        coords = [(k, c) for k in range(3) for c in range(3)]
+        ranges = coordinate_ranges(vr, lp, Vs, G, coords, level, columns=columns)
+        keep = [xs for xs, v in zip(samples, vals, strict=True) if v >= level]
+        for (k, c), r in zip(coords, ranges, strict=True):
+            if r is None:
+                continue  # a restricted LP without a feasible point: no tightening, nothing to check
+            pts = np.array([xs[k][c] for xs in keep])
+            assert r[0] <= pts.min() and pts.max() <= r[1]
+            checked += 1
+    assert checked >= 9  # the restricted LPs were solved, so the check above did run

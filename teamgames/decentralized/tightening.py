@@ -46,6 +46,10 @@ _TIGHTEN_ROUNDS_DEFAULT = 2
 # after the first round only the coordinates that moved by more than this fraction of their
 # edge are tightened again (the others rarely move once their neighbours have)
 _RETIGHTEN = 0.05
+# boxes with more vertex profiles than this are tightened by LPs over that many of them (the most
+# promising ones): three members of four actions have up to 1,728, and the LPs' time grows with
+# their columns while their multipliers, evaluated over every profile, stay about as good
+_LP_COLUMNS = 320
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,8 +106,8 @@ def propagate(lows: Box, ups: Box, orders: Sequence[Order]) -> bool:
 
 
 def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArray[np.float64]],
-                      G: NDArray[np.float64], coords: Sequence[tuple[int, int]], level: float
-                      ) -> list[tuple[float, float] | None]:
+                      G: NDArray[np.float64], coords: Sequence[tuple[int, int]], level: float, *,
+                      columns: NDArray[np.int64] | None = None) -> list[tuple[float, float] | None]:
     """Sound bounds on each ``x_i(a)`` over the profiles of the box that score at least ``level``.
 
     Optimality-based bound tightening on the vertex game ``G`` (vertex profiles ``Vs``): if
@@ -119,14 +123,20 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     started from the last) give good ``y`` (their row duals); the bound itself is evaluated from
     ``y`` with a margin for the rounding of ``G`` and of the vertices, so it holds whatever the
     LP solver returned.  An entry is None when its LP failed (no tightening).
+
+    ``columns`` (optional) restricts the LPs to those vertex profiles (they must admit a feasible
+    ``mu``); the multipliers they give are still evaluated over every profile, so the bounds stay
+    sound and only their quality depends on the choice.
     """
-    K, B = G.shape
+    B = G.shape[1]
     sizes = [V.shape[0] for V in Vs]
     hs = lp.highspy
+    G_lp = G if columns is None else G[columns]
+    K = G_lp.shape[0]
     start = np.arange(K, dtype=np.int32) * (B + 1)
     index = np.tile(np.arange(B + 1, dtype=np.int32), K)
     vals = np.empty((K, B + 1))
-    vals[:, :B] = G
+    vals[:, :B] = G_lp
     vals[:, B] = 1.0
     h = lp.highs
     h.clearSolver()
@@ -146,7 +156,7 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
         shape = [1] * len(sizes)
         shape[i] = sizes[i]
         c = np.ascontiguousarray(np.broadcast_to(Vs[i][:, a].reshape(shape), sizes).reshape(-1))
-        h.changeColsCost(K, cols, c)
+        h.changeColsCost(K, cols, c if columns is None else np.ascontiguousarray(c[columns]))
         ends = []
         for sense in (hs.ObjSense.kMinimize, hs.ObjSense.kMaximize):
             h.changeObjectiveSense(sense)
@@ -164,12 +174,29 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     return out
 
 
+def _promising_columns(vertex: VertexRelaxation, lp: LPKernel, G: NDArray[np.float64], level: float
+                       ) -> NDArray[np.int64] | None:
+    """The vertex profiles the tightening LPs keep on a large box: the ``_LP_COLUMNS`` best against
+    the box's own adversary multipliers, and the support of its vertex game's optimum (which
+    keeps the restricted LPs feasible).  None when that game's sound bound is at most ``level``
+    (no profile of the box beats it).  Every profile when the vertex game was not solved."""
+    res = vertex.solve(lp, G)
+    if res is None:
+        return np.arange(G.shape[0])
+    mu, lam, bound = res
+    if bound <= level:
+        return None
+    top = np.argpartition(-(G @ lam), _LP_COLUMNS)[:_LP_COLUMNS]
+    return np.union1d(top, np.flatnonzero(mu > 0))
+
+
 def tighten_box(vertex: VertexRelaxation, lp: LPKernel, lo: Sequence[NDArray[np.float64]],
                 up: Sequence[NDArray[np.float64]], level: float, *, rounds: int | None = None,
                 enough: float = 0.8) -> Tightened:
     """Optimality-based tightening of a box against ``level`` (the box itself is not modified).
 
-    Each round tightens coordinates (:func:`coordinate_ranges`) on the current box: all of them in
+    Each round tightens coordinates (:func:`coordinate_ranges`, on the most promising
+    ``_LP_COLUMNS`` vertex profiles when there are more) on the current box: all of them in
     the first round, then those that moved by more than ``_RETIGHTEN`` of their edge in the round
     before; rounds repeat while the total edge length still shrinks below ``enough`` times its value
     before the round.  ``empty`` means no profile of the box reaches ``level``.  Skipping a
@@ -186,7 +213,13 @@ def tighten_box(vertex: VertexRelaxation, lp: LPKernel, lo: Sequence[NDArray[np.
         if game is None:
             break
         before = sum(float((u - l_).sum()) for l_, u in zip(lows, ups, strict=True))
-        ranges = coordinate_ranges(vertex, lp, game[0], game[1], coords, level)
+        columns = None
+        if game[1].shape[0] > _LP_COLUMNS:
+            picked = _promising_columns(vertex, lp, game[1], level)
+            if picked is None:  # the box's vertex game is already at or below the level
+                return Tightened(lows, ups, True, True)
+            columns = picked
+        ranges = coordinate_ranges(vertex, lp, game[0], game[1], coords, level, columns=columns)
         moved_coords = []
         for (k, c), rng_kc in zip(coords, ranges, strict=True):
             width = ups[k][c] - lows[k][c]
