@@ -118,3 +118,20 @@ def test_tightening_on_a_subset_of_vertex_profiles_keeps_every_profile_above_the
             assert r[0] <= pts.min() and pts.max() <= r[1]
             checked += 1
     assert checked >= 9  # the restricted LPs were solved, so the check above did run
+
+
+def test_kkt_check_of_the_polish():
+    """Uniform play in the agreement stage is a KKT point (every adversary action ties and, against
+    the uniform adversary, every action of every member pays the same); a lopsided profile is not,
+    and polishing it moves it up (the local ascent SLSQP still runs there)."""
+    from teamgames.decentralized.primal import Primal
+
+    Q = agreement(3, 3)
+    primal = Primal(Q)
+    uniform = [np.full(3, 1 / 3)] * 3
+    assert primal.is_kkt_point(uniform)
+    assert primal.polish(uniform) == pytest.approx(1 / 27, abs=1e-15)
+    lopsided = [np.array([0.5, 0.3, 0.2])] * 3
+    assert not primal.is_kkt_point(lopsided)
+    before = dec.stage_value(Q, lopsided)
+    assert primal.polish(lopsided) > before + 1e-3

@@ -23,7 +23,6 @@ from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize  # SLSQP polish of the incumbent (imported once, up front)
 
 from ..exact import rationalize_distribution
 from .payoff import exact_value, payoff_vector
@@ -115,7 +114,13 @@ class Primal:
         along the set where several adversary actions tie).  SLSQP (Kraft 1988, through SciPy) on
         ``max v  s.t.  v <= g_b(x)  for all b,  x_i in Delta(m_i)`` converges to such a point; the
         result only matters through its evaluated value (the incumbent is kept if it is better).
+        At a KKT point of that program (:meth:`is_kkt_point`) SLSQP's first step is zero, so the
+        profile is evaluated as it is (and SciPy's optimizer is not even imported).
         """
+        if self.is_kkt_point(xs):
+            return self.value(xs)
+        from scipy.optimize import minimize  # imported on first use: ~0.4 s, not always needed
+
         offs = np.concatenate([[0], np.cumsum(self.dims)]).astype(int)
         n = int(offs[-1])
 
@@ -154,6 +159,27 @@ class Primal:
             tot = x.sum()
             cand.append(x / tot if tot > 0 else np.full(x.size, 1.0 / x.size))
         return self.value(cand)
+
+    def is_kkt_point(self, xs: Sequence[NDArray[np.float64]], *, tol: float = 1e-12) -> bool:
+        """Whether ``xs`` satisfies, to ``tol``, the first-order (KKT) conditions of
+        ``max v  s.t.  v <= g_b(x), x_i in Delta(m_i)``.
+
+        The multipliers of the adversary's rows are taken from the dual of the last member's
+        best-response game (:func:`adversary_mix`); the conditions: they sit on the actions with
+        ``g_b = min_b g_b`` only, and against them every member's payoff ``sum_b lambda_b R_i(., b)``
+        is largest on the actions it plays.  A sufficient test (another multiplier may certify a
+        point this one does not), used only to skip a local ascent that could not move.
+        """
+        x = [np.asarray(v, dtype=np.float64) for v in xs]
+        g = payoff_vector(self.Qt, x)
+        lam = adversary_mix(self.Qt, x)
+        if (lam[g > float(g.min()) + tol] > tol).any():
+            return False
+        for i in range(self.T):
+            r = self.reduced(x, i) @ lam
+            if float(r.max()) - float(r[x[i] > tol].min()) > tol:
+                return False
+        return True
 
     def local_search(self, xs: Sequence[NDArray[np.float64]], *, rounds: int = 30,
                      members: Sequence[int] | None = None) -> float:

@@ -46,9 +46,10 @@ _TIGHTEN_ROUNDS_DEFAULT = 2
 # after the first round only the coordinates that moved by more than this fraction of their
 # edge are tightened again (the others rarely move once their neighbours have)
 _RETIGHTEN = 0.05
-# boxes with more vertex profiles than this are tightened by LPs over that many of them (the most
-# promising ones): three members of four actions have up to 1,728, and the LPs' time grows with
-# their columns while their multipliers, evaluated over every profile, stay about as good
+# on stages whose boxes can have more vertex profiles than this (vertex.size()), boxes that do are
+# tightened by LPs over that many of them (the most promising ones): three members of four actions
+# have up to 1,728, and the LPs' time grows with their columns while their multipliers, evaluated
+# over every profile, stay about as good (smaller stages keep every profile, and their results)
 _LP_COLUMNS = 320
 
 
@@ -214,7 +215,7 @@ def tighten_box(vertex: VertexRelaxation, lp: LPKernel, lo: Sequence[NDArray[np.
             break
         before = sum(float((u - l_).sum()) for l_, u in zip(lows, ups, strict=True))
         columns = None
-        if game[1].shape[0] > _LP_COLUMNS:
+        if vertex.size() > _LP_COLUMNS and game[1].shape[0] > _LP_COLUMNS:
             picked = _promising_columns(vertex, lp, game[1], level)
             if picked is None:  # the box's vertex game is already at or below the level
                 return Tightened(lows, ups, True, True)
