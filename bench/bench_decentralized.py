@@ -5,6 +5,7 @@ Run from the repository root (SCIP through PySCIPOpt, the ``bench`` extra)::
     python bench/bench_decentralized.py            # the full benchmark (hours on 2 cores)
     python bench/bench_decentralized.py --parts stages --sizes 2x3,3x3 --seeds 1 --scip-time-limit 30
     python bench/bench_decentralized.py --parts stochastic --states 200 --workers 2
+    python bench/bench_decentralized.py --parts chain44 --chain-k 1,2
 
 Every measurement is printed as a table and written to ``bench/results/bench_decentralized.json``
 (``--output`` for another file); a full run (every part, size and state count, 3 seeds) also
@@ -21,7 +22,9 @@ clock; SCIP has a time limit (``--scip-time-limit``, 300 s by default).
    directly (``max v`` subject to ``v <= sum_a Q(a, b) prod_i x_i(a_i)`` for every ``b`` and the
    simplices), single thread; SCIP's answer is re-evaluated exactly at its strategies (renormalized
    onto the simplices) so both lower bounds mean the same thing.  Medians over the seeds.
-2. **The chain game** m = 3, n = 4, k = 5, gamma = 9/10: the whole certified decentralized solve.
+2. **The chain game** m = 3, n = 4, k = 5, gamma = 9/10: the whole certified decentralized solve
+   (part ``chain``); and chain(4, 4, k) for k = 1..6 at gamma 1/2 and 9/10 (part ``chain44``,
+   ``--chain-k`` for fewer), each checked against the closed-form E_dec.
 3. **Stochastic games**: :func:`teamgames.random_game` with 200, 1,000 and 5,000 states (team [2, 3],
    adversary 3, 3 successors per row, gamma = 0.9), the whole certified solve serially and with
    ``--workers`` local processes (``n_jobs``), whose result must be identical.
@@ -86,13 +89,16 @@ SIZES = tuple(StageSize((m,) * n, m) for n, m in ((2, 3), (2, 4), (2, 6), (2, 8)
                                                    (4, 3), (5, 2))) + (StageSize((2, 3, 4), 3),)
 KINDS = ("random", "agreement")
 STATES = (200, 1000, 5000)
-PARTS = ("stages", "chain", "stochastic")
+PARTS = ("stages", "chain", "chain44", "stochastic")
+CHAIN44_K = (1, 2, 3, 4, 5, 6)
+CHAIN44_GAMMAS = (Fraction(1, 2), Fraction(9, 10))
 #: The issue's floors (benchmarks, not timed tests).
 FLOOR_TWO_MEMBER_SPEEDUP = 20.0
 FLOOR_AGREEMENT = {"3x3": 1.0, "2x8": 10.0, "3x4": 10.0, "4x3": 10.0}
 FLOOR_1000_SECONDS = 60.0
 FLOOR_1000_GAP = 1e-6
 FLOOR_5000_SPEEDUP = 1.6
+FLOOR_CHAIN44_SECONDS = 10.0
 
 
 def stage_payoffs(size: StageSize, kind: str, seed: int) -> np.ndarray:
@@ -211,6 +217,27 @@ def bench_chain(repeats: int) -> dict[str, Any]:
             "contains_closed_form": res.lower <= float(closed) <= res.upper}
 
 
+def bench_chain44(ks: list[int], gammas: list[Fraction], max_nodes: int | None) -> list[dict[str, Any]]:
+    """chain(4, 4, k): the whole certified decentralized solve, default tolerance, per (k, gamma)."""
+    from teamgames.audit.closed_forms import chain_value
+
+    rows = []
+    for k, g in itertools.product(ks, gammas):
+        game = tg.chain(4, 4, k, g)
+        closed = chain_value(4, 4, k, g, equilibrium="decentralized")
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = solve_decentralized(game, max_nodes=max_nodes)
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+        rows.append({"k": k, "gamma": str(g), "seconds": seconds, "cpu_seconds": cpu,
+                     "status": str(res.status), "lower": res.lower, "upper": res.upper, "gap": res.gap,
+                     "nodes": res.info["nodes"], "stage_solves": res.info["stage_solves"],
+                     "closed_form": str(closed),
+                     "contains_closed_form": res.lower <= float(closed) <= res.upper})
+        print(f"  chain(4, 4, {k}) gamma {g}: {seconds:.1f}s ({cpu:.1f}s CPU), {res.status}, gap {res.gap:.2g}, "
+              f"{res.info['nodes']} nodes, {res.info['stage_solves']} stage solves", flush=True)
+    return rows
+
+
 def bench_stochastic(states: list[int], seeds: list[int], workers: int, max_iter: int,
                      max_nodes: int | None) -> list[dict[str, Any]]:
     rows = []
@@ -242,7 +269,8 @@ def _median_by(rows: list[dict[str, Any]], **match: Any) -> float | None:
     return statistics.median(vals) if vals else None
 
 
-def floors(summary: list[dict[str, Any]], stoch: list[dict[str, Any]], workers: int) -> list[tuple[str, str]]:
+def floors(summary: list[dict[str, Any]], stoch: list[dict[str, Any]], workers: int,
+           chain44: list[dict[str, Any]] | None = None) -> list[tuple[str, str]]:
     """Each floor of the issue with ``met``, ``MISSED`` and the figure, or ``not run``."""
     out = []
     two = [s for s in summary if s["kind"] == "random" and s["size"] in ("2x3", "2x4", "2x6")]
@@ -263,6 +291,16 @@ def floors(summary: list[dict[str, Any]], stoch: list[dict[str, Any]], workers: 
         ok = s["ours_median"] <= limit and s["ours_certified"] == s["seeds"]
         out.append((name, f"{'met' if ok else 'MISSED'} (median {s['ours_median']:.2f} s, "
                           f"{s['ours_certified']}/{s['seeds']} certified)"))
+    name = f"chain(4, 4, k), k = 1..6, gamma 1/2 and 9/10: each certified <= {FLOOR_CHAIN44_SECONDS:g} s"
+    if chain44:
+        worst = max(r["seconds"] for r in chain44)
+        ok = worst <= FLOOR_CHAIN44_SECONDS and all(r["status"] == "optimal" for r in chain44)
+        full = len(chain44) == len(CHAIN44_K) * len(CHAIN44_GAMMAS)
+        out.append((name, f"{'met' if ok else 'MISSED'}{'' if full else ' on the configurations run'} "
+                          f"(slowest {worst:.1f} s, {sum(r['status'] == 'optimal' for r in chain44)}/"
+                          f"{len(chain44)} certified)"))
+    else:
+        out.append((name, "not run"))
     k = [r for r in stoch if r["states"] == 1000 and r["jobs"] == 1]
     name = f"1,000 states certified (gap <= {FLOOR_1000_GAP:g}) <= {FLOOR_1000_SECONDS:.0f} s serial"
     if k:
@@ -283,7 +321,7 @@ def floors(summary: list[dict[str, Any]], stoch: list[dict[str, Any]], workers: 
 
 
 def render(rows: list[dict[str, Any]], chain: dict[str, Any] | None, stoch: list[dict[str, Any]],
-           meta: dict[str, Any]) -> str:
+           meta: dict[str, Any], chain44: list[dict[str, Any]] | None = None) -> str:
     lines = [
         f"Machine: {meta['cpus']} CPUs, {meta['platform']}, Python {meta['python']}, NumPy "
         f"{meta['numpy']}, PySCIPOpt {meta['pyscipopt']} (SCIP {meta['scip']}); run {meta['date']} "
@@ -314,6 +352,18 @@ def render(rows: list[dict[str, Any]], chain: dict[str, Any] | None, stoch: list
                   f"{chain['median']:.2f} s over {len(chain['seconds'])} runs, status {chain['status']}, "
                   f"interval [{chain['lower']:.12g}, {chain['upper']:.12g}], exact {chain['exact']} "
                   f"(closed form {chain['closed_form']})."]
+    if chain44:
+        lines += ["",
+                  "chain(4, 4, k) (3 members x 4 actions, `solve_decentralized` with its defaults: tol 1e-7, "
+                  f"node limit {meta['max_nodes']} per stage):",
+                  "",
+                  "| k | gamma | seconds | CPU s | status | lower | upper | nodes | stage solves | "
+                  "contains closed-form E_dec |",
+                  "|---:|---|---:|---:|---|---:|---:|---:|---:|---|"]
+        for r in chain44:
+            lines.append(f"| {r['k']} | {r['gamma']} | {r['seconds']:.1f} | {r['cpu_seconds']:.1f} | {r['status']} | "
+                         f"{r['lower']:.10g} | {r['upper']:.10g} | {r['nodes']} | {r['stage_solves']} | "
+                         f"{'yes' if r['contains_closed_form'] else 'NO'} |")
     if stoch:
         lines += ["",
                   "Random sparse games (team [2, 3], adversary 3, 3 successors, gamma 0.9), "
@@ -328,7 +378,7 @@ def render(rows: list[dict[str, Any]], chain: dict[str, Any] | None, stoch: list
                          f"{r['gap']:.2g} | {sw['improve']}, {sw['certify']} | {r['stage_solves']} | "
                          f"{r['nodes']} | {'yes' if r['identical_to_serial'] else 'NO'} |")
     lines += ["", "Floors (issue 10):", ""]
-    lines += [f"- {name}: {verdict}" for name, verdict in floors(summary, stoch, meta["workers"])]
+    lines += [f"- {name}: {verdict}" for name, verdict in floors(summary, stoch, meta["workers"], chain44)]
     return "\n".join(lines)
 
 
@@ -363,6 +413,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="stage payoffs: random, agreement (default: both)")
     ap.add_argument("--states", type=_csv("states", tuple(str(n) for n in STATES)),
                     default=[str(n) for n in STATES], help="stochastic game sizes (default: 200,1000,5000)")
+    ap.add_argument("--chain-k", type=_csv("chain-k", tuple(str(k) for k in CHAIN44_K)),
+                    default=[str(k) for k in CHAIN44_K], help="chain(4, 4, k) sizes (default: 1..6)")
     ap.add_argument("--seeds", type=int, default=3, help="instances per configuration (default 3)")
     ap.add_argument("--workers", type=int, default=2, help="local processes of the parallel run (default 2)")
     ap.add_argument("--scip-time-limit", type=float, default=300.0, help="seconds per SCIP solve (default 300)")
@@ -393,6 +445,10 @@ def main(argv: list[str] | None = None) -> int:
     if "chain" in args.parts:
         print("chain m=3 n=4 k=5:", flush=True)
         chain = bench_chain(3)
+    chain44: list[dict[str, Any]] = []
+    if "chain44" in args.parts:
+        print("chain(4, 4, k):", flush=True)
+        chain44 = bench_chain44([int(k) for k in args.chain_k], list(CHAIN44_GAMMAS), args.max_nodes)
     if "stochastic" in args.parts:
         print("stochastic games:", flush=True)
         stoch = bench_stochastic([int(n) for n in args.states], seeds, args.workers, args.max_iter,
@@ -407,15 +463,16 @@ def main(argv: list[str] | None = None) -> int:
         "scip_time_limit": args.scip_time_limit, "max_nodes": args.max_nodes, "max_iter": args.max_iter,
         "workers": args.workers, "seeds": seeds,
     }
-    text = render(rows, chain, stoch, meta)
+    text = render(rows, chain, stoch, meta, chain44)
     print()
     print(text)
     full = (set(args.parts) == set(PARTS) and len(sizes) == len(SIZES) and set(args.kinds) == set(KINDS)
-            and len(args.states) == len(STATES) and args.seeds >= 3)
+            and len(args.states) == len(STATES) and args.seeds >= 3 and len(args.chain_k) == len(CHAIN44_K))
     output = args.output if args.output is not None else RESULTS if full else PARTIAL
     output.parent.mkdir(parents=True, exist_ok=True)
     output.write_text(json.dumps({"meta": meta, "tol": TOL, "stages": rows,
                                        "stage_summary": summarize_stages(rows), "chain": chain,
+                                       "chain44": chain44,
                                        "stochastic": stoch}, indent=2, default=str) + "\n")
     if args.docs or (args.docs is None and full):
         write_docs_section(text)
