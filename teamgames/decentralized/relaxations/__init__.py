@@ -41,7 +41,9 @@ VERTEX_GAME_LIMIT = 8192
 
 
 def make_relaxation(Qt: NDArray[np.float64], orders: Sequence[Order] = ()) -> Relaxation:
-    """The vertex game while it stays small (its size grows like ``prod_i m_i 2^(m_i - 1)``), else
-    the McCormick/RLT LP, whose size grows with the number of joint actions only."""
+    """The vertex game while it stays small (a box has at most ``prod_i ceil(m_i/2) C(m_i,
+    floor(m_i/2))`` vertex profiles, :meth:`VertexRelaxation.size`: 216 for 3 x 3, 1,728 for 3 x 4,
+    1,296 for 4 x 3), else the McCormick/RLT LP, whose size grows with the number of joint actions
+    only."""
     vertex = VertexRelaxation(Qt, orders)
     return vertex if vertex.size() <= VERTEX_GAME_LIMIT else McCormickRelaxation(Qt, orders)
