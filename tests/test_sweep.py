@@ -47,7 +47,7 @@ def _csv_ids(path: Path) -> list[str]:
     with open(path, newline="", encoding="utf-8") as f:
         identity = f.readline()
         recs = list(csv.reader(f))
-    assert identity.startswith("# teamgames.sweep/2 sweep=")
+    assert identity.startswith("# teamgames.sweep/3 sweep=")
     assert tuple(recs[0]) == SWEEP_COLUMNS
     return [r[0] for r in recs[1:]]
 
@@ -136,7 +136,7 @@ def test_serial_run_writes_one_row_per_task_and_resumes(tmp_path):
     _keep_rows(out, 3)
     rep = run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
     assert (rep.completed, rep.skipped) == (2, 3)
-    assert sorted(_csv_ids(out)) == sorted(t.task_id for t in tasks)
+    assert _csv_ids(out) == [t.task_id for t in tasks]
     rows = read_sweep(out)
     assert {r["task_id"]: r["dec_value"] for r in rows} == {f"t{i}": i + 1.0 for i in range(5)}
     assert all(r["gamma"] == 0.5 and r["team_actions"] == "2" for r in rows)
@@ -192,6 +192,8 @@ def test_process_backend_matches_serial(tmp_path):
     def vals(p):
         return sorted(tuple(r[k] for k in key) for r in read_sweep(p))
     assert vals(a) == vals(b)
+    assert a.read_bytes() == b.read_bytes()  # no worker, no time, rows in task order
+    # the workers are still known, from the timings files
     assert len({r["worker"] for r in read_sweep(b)} - {r["worker"] for r in read_sweep(a)}) >= 1
 
 
@@ -230,9 +232,7 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
     with open(out, "a", encoding="utf-8") as f:  # and as if it had cut a row in half
         f.write("t59,random,,,")
     subprocess.run([sys.executable, str(script), str(out)], check=True, timeout=120)
-    ids = _csv_ids(out)
-    assert sorted(ids) == sorted(f"t{i}" for i in range(n))
-    assert ids[: len(first)] == first  # rows written before the kill are kept as they were
+    assert _csv_ids(out) == [f"t{i}" for i in range(n)]  # each task once, in task order at the end
     assert {r["task_id"]: r["cor_value"] for r in read_sweep(out)} == {f"t{i}": float(i) for i in range(n)}
 
 
@@ -369,7 +369,7 @@ def test_killed_cli_sweep_of_real_solves_resumes(tmp_path):
     assert 2 <= len(first) < 12, "the kill must land mid-sweep"
     subprocess.run(cmd, check=True, timeout=300, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ids = _csv_ids(out)
-    assert len(ids) == len(set(ids)) == 12 and ids[: len(first)] == first
+    assert ids == [t.task_id for t in load_sweep_config(cfg).tasks]  # each once, in task order
     rows = read_sweep(out)
     assert all(not r["error"] and r["dec_upper"] <= r["cor_upper"] + 1e-6 for r in rows)  # E_dec <= E_cor
 
@@ -470,3 +470,108 @@ def test_openspiel_block_errors_name_the_key():
         parse_sweep_config({"openspiel": [{"spec": "matching_pennies_3p", "team": [0, 1]}]})
     with pytest.raises(FormatError, match=r"openspiel\[0\]\.spec\[0\]"):
         parse_sweep_config({"openspiel": [{"spec": "x\n", "team": [0, 1], "adversary": 2}]})
+
+
+# ------------------------------------------------------------------- task order, timings, format
+
+
+def _swap_rows(path: Path, i: int, j: int) -> None:
+    """Exchange two rows, as two workers finishing in the other order would have written them."""
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    lines[2 + i], lines[2 + j] = lines[2 + j], lines[2 + i]
+    path.write_text("".join(lines), encoding="utf-8")
+
+
+def test_rows_end_in_task_order_and_the_rewrite_keeps_every_name_locked(tmp_path):
+    """The final rewrite is a rename (a new inode); while the sweep lasts, neither the new file nor
+    the old one (still reachable through a hard link) can be taken by a second sweep."""
+    from teamgames.sweep import sweep_digest
+    from teamgames.sweep.csvfile import SweepFile, exclusive
+
+    out, hard, soft = tmp_path / "s.csv", tmp_path / "hard.csv", tmp_path / "soft.csv"
+    tasks = _tasks(4)
+    run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
+    in_order = out.read_bytes()
+    _swap_rows(out, 0, 3)
+    os.link(out, hard)
+    soft.symlink_to(out)
+    old_inode = os.stat(out).st_ino
+    with SweepFile(out, sweep_digest(tasks)) as f:
+        f.finish([t.task_id for t in tasks])
+        assert os.stat(out).st_ino != old_inode and soft.is_symlink()
+        for name in (out, hard, soft):
+            with pytest.raises(FormatError, match="another sweep"):
+                with exclusive(name):
+                    pass
+    assert out.read_bytes() == in_order and _csv_ids(out) == [t.task_id for t in tasks]
+    with exclusive(out), exclusive(hard):  # released at the end
+        pass
+
+
+def test_the_lock_follows_a_file_replaced_between_open_and_lock(tmp_path, monkeypatch):
+    """A sweep that opened the file just before another's final rename locks the new file, not the
+    old inode that the other one released."""
+    import fcntl
+
+    from teamgames.sweep import _files
+
+    out = tmp_path / "s.csv"
+    out.write_bytes(b"old\n")
+    real_flock = fcntl.flock
+    calls = []
+
+    def flock_after_a_rename(fd, op):
+        if not calls:  # the first attempt: the file is replaced under it
+            (tmp_path / "new").write_bytes(b"new\n")
+            os.replace(tmp_path / "new", out)
+        calls.append(fd)
+        return real_flock(fd, op)
+
+    monkeypatch.setattr(fcntl, "flock", flock_after_a_rename)
+    fd = _files.lock(out)
+    try:
+        assert len(calls) == 2 and os.fstat(fd).st_ino == os.stat(out).st_ino
+    finally:
+        os.close(fd)
+
+
+def test_timings_are_kept_apart_and_joined_back(tmp_path):
+    from teamgames.sweep import SWEEP_COLUMNS, TIMING_COLUMNS, sweep_timings, timings_path
+
+    assert not set(TIMING_COLUMNS) & set(SWEEP_COLUMNS)
+    out = tmp_path / "s.csv"
+    tasks = _tasks(3)
+    run_sweep(tasks, out, n_jobs=1, task_function=placeholder_task)
+    side = timings_path(out)
+    assert side == tmp_path / "s.timings.csv"
+    header = out.read_text().splitlines()[1].split(",")
+    assert "seconds" not in header and "worker" not in header
+    rows = read_sweep(out)
+    assert all(r["seconds"] >= 0 and r["worker"].endswith(f":{os.getpid()}") for r in rows)
+    assert [ln.split(",")[0] for ln in side.read_text().splitlines()[2:]] == [t.task_id for t in tasks]
+    side.unlink()
+    rows = read_sweep(out)  # the results do not depend on the timings
+    assert all(r["seconds"] is None and r["worker"] is None for r in rows)
+    assert "missing" in sweep_timings(out).missing
+
+
+def test_a_file_of_the_previous_format_is_refused_and_left_alone(tmp_path):
+    out = tmp_path / "s.csv"
+    old = (b"# teamgames.sweep/2 sweep=" + b"0" * 64 + b"\ntask_id,kind,seconds,worker\n"
+           b"t0,random,0.5,host:1\nt1,random,0.2,ho")
+    out.write_bytes(old)
+    for call in (lambda: run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task),
+                 lambda: read_sweep(out)):
+        with pytest.raises(FormatError, match="older format.*teamgames.sweep/2") as info:
+            call()
+        assert "\n" not in str(info.value)
+    assert out.read_bytes() == old and sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]
+
+
+def test_a_foreign_file_where_the_timings_go_is_never_touched(tmp_path):
+    out = tmp_path / "s.csv"
+    notes = tmp_path / "s.timings.csv"
+    notes.write_bytes(b"my notes\n")
+    with pytest.raises(FormatError, match="not a sweep's timings file"):
+        run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task)
+    assert notes.read_bytes() == b"my notes\n" and not out.exists()

@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if csvs and runs:
         raise FormatError("inputs: give sweep CSV files or run JSON files, not both")
     figures: dict[str, Any] = {}
+    skipped: list[dict[str, str]] = []
     if runs:
         if args.figure not in (None, "learning-curve"):
             raise FormatError(f"--figure {args.figure}: run files give the learning-curve figure only")
@@ -93,10 +94,15 @@ def run(args: argparse.Namespace) -> int:
         if not rows:
             raise FormatError(f"{csvs[0]}: the sweep file has no rows")
         available = plot.sweep_figures(rows)
+        no_times = _missing_timings(csvs) if "solve-time" not in available else ""
+        if args.figure == "solve-time" and no_times:
+            raise FormatError(f"--figure solve-time: no solve times: {no_times}")
         if not available:
             raise FormatError("inputs: the rows support no figure (no solver values or ratios)")
         if args.figure == "all":
             figures = available
+            if no_times:
+                skipped.append({"figure": "solve-time", "reason": f"no solve times: {no_times}"})
         elif args.figure is None:
             name = next(iter(available))
             figures = {name: available[name]}
@@ -114,5 +120,15 @@ def run(args: argparse.Namespace) -> int:
         data_bytes = plot.figure_bytes(fig, out.suffix.lower().lstrip("."), dpi=args.dpi)
         write_output_bytes(paths[name], data_bytes, inputs=args.inputs)
         written.append({"figure": name, "file": str(paths[name])})
-    emit(args, {"figures": written}, lambda: "\n".join(f"{w['figure']}: {w['file']}" for w in written))
+    emit(args, {"figures": written, "skipped": skipped},
+         lambda: "\n".join([f"{w['figure']}: {w['file']}" for w in written]
+                           + [f"{k['figure']}: not drawn, {k['reason']}" for k in skipped]))
     return 0
+
+
+def _missing_timings(csvs: list[str]) -> str:
+    """Why the sweep files have no solve times (their timings files), or empty if they have some."""
+    from ..sweep import sweep_timings
+
+    reasons = [sweep_timings(p).missing for p in csvs]
+    return reasons[0] if all(reasons) else ""

@@ -17,7 +17,8 @@ def add_parser(sub: Any) -> None:
         help="run a grid of solves and verifications (resumable; local processes or Dask)",
         description=(
             "Run the tasks of a sweep configuration (JSON or TOML) and append one CSV row per "
-            "finished task. Restarting the same command on the same output resumes: tasks already "
+            "finished task; at the end the rows are put in task order, so the same configuration "
+            "gives the same bytes (the run's times go to NAME.timings.csv beside NAME.csv). Restarting the same command on the same output resumes: tasks already "
             "in the file are skipped and a partial last line left by a kill is repaired. The file's "
             "header names the sweep: another sweep's file, or a file that is not a sweep file, is "
             "refused and left untouched."),
@@ -56,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
         run_sweep,
         summarize_sweep,
         sweep_digest,
+        timings_path,
     )
     from ..sweep.csvfile import inspect
     from ._output import check_output
@@ -69,8 +71,9 @@ def run(args: argparse.Namespace) -> int:
     output = Path(args.output) if args.output else Path(args.config).with_suffix(".csv")
     if output == Path(args.config):
         raise FormatError(f"--output: {output} is the configuration itself; give a .csv file")
-    check_output(output, inputs=[args.config, *(t.params["path"] for t in config.tasks
-                                               if t.kind == "game")])
+    inputs = [args.config, *(t.params["path"] for t in config.tasks if t.kind == "game")]
+    check_output(output, inputs=inputs)
+    check_output(timings_path(output), inputs=inputs)
     if args.dry_run:
         done = inspect(output, sweep_digest(config.tasks))
         pending = [t.task_id for t in config.tasks if t.task_id not in done]

@@ -263,6 +263,14 @@ def _size(r: Row) -> float | None:
 def solve_time_vs_size(rows: Sequence[Row], *, ax: Axes | None = None) -> Figure:
     """Solver wall time against game size (``S * J * B`` state-action rows), log-log, per solver.
 
+    The times (``cor_seconds``, ``dec_seconds``) are measurements of a run, kept in the sweep's
+    timings file; :func:`teamgames.sweep.read_sweep` joins them into the rows.
+
+    Raises
+    ------
+    ValueError
+        If no row has a solver time (e.g. the timings file is missing).
+
     Returns
     -------
     matplotlib.figure.Figure

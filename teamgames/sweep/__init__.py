@@ -13,11 +13,14 @@ distributed scheduler, and appends one CSV row per finished task (``fsync``-ed, 
 loses at most the row being written).  Every row is keyed by its task id; restarting the same sweep
 on the same file skips the ids already present, repairs a partial last line left by a kill, and
 therefore ends with exactly one row per task.  The file's header carries the sweep's digest, so a
-different sweep cannot append to it.
+different sweep cannot append to it.  When the sweep ends its rows are put in task order and no
+cell holds a time or a worker, so the same configuration gives the same bytes; the times are kept
+in the timings file beside it (:mod:`~teamgames.sweep.timings`).
 
 The parts: :mod:`~teamgames.sweep.config` (validation, lazy counting of grids, :data:`MAX_TASKS`),
 :mod:`~teamgames.sweep.tasks` (one task), :mod:`~teamgames.sweep.csvfile` (the file, its identity
-and its lock), :mod:`~teamgames.sweep.runner` (backends) and :mod:`~teamgames.sweep.summary`.
+and its lock), :mod:`~teamgames.sweep.timings` (the measurements beside it),
+:mod:`~teamgames.sweep.runner` (backends) and :mod:`~teamgames.sweep.summary`.
 
 Examples
 --------
@@ -31,13 +34,16 @@ Examples
 from __future__ import annotations
 
 from .config import MAX_TASKS, SOLVERS, SweepConfig, SweepTask, load_sweep_config, parse_sweep_config
-from .csvfile import SWEEP_COLUMNS, read_sweep, sweep_digest
+from .csvfile import SWEEP_COLUMNS, read_sweep, sweep_digest, sweep_timings
 from .runner import SweepReport, check_scheduler_address, max_jobs, run_sweep
 from .summary import summarize_sweep
 from .tasks import run_task
+from .timings import TIMING_COLUMNS, Timings, timings_path
 
 __all__ = [
     "SWEEP_COLUMNS",
+    "TIMING_COLUMNS",
+    "Timings",
     "SOLVERS",
     "MAX_TASKS",
     "SweepTask",
@@ -48,6 +54,8 @@ __all__ = [
     "run_task",
     "run_sweep",
     "read_sweep",
+    "sweep_timings",
+    "timings_path",
     "sweep_digest",
     "summarize_sweep",
     "max_jobs",

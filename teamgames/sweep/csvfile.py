@@ -1,16 +1,23 @@
-"""A sweep's CSV file: its identity header, strict reading, and appending under a per-file lock.
+"""A sweep's CSV file: its identity header, strict reading, appending under a per-file lock, and
+the final order.
 
 The file starts with two header lines::
 
-    # teamgames.sweep/2 sweep=<SHA-256 of the sweep's tasks>
+    # teamgames.sweep/3 sweep=<SHA-256 of the sweep's tasks>
     task_id,kind,family,game,m,...
 
 The first names the sweep that owns the file (:func:`sweep_digest`); a different sweep is refused
-rather than appending to it.  A file that is not recognisably a sweep file is never modified: it is
-read and checked *before* anything is written, and only a recognised sweep file has a partial last
-line (left by a kill) cut.  While a sweep appends, it holds an exclusive ``flock`` on the CSV file
-itself, so two sweeps on one file (through a symlink or a hard link too) cannot both run, and no
-lock file is left behind.
+rather than appending to it, and a file of an older format (``teamgames.sweep/2``, with timing
+columns) is refused with that reason, never rewritten.  A file that is not recognisably a sweep
+file is never modified: it is read and checked *before* anything is written, and only a recognised
+sweep file has a partial last line (left by a kill) cut.  While a sweep appends, it holds an
+exclusive ``flock`` on the CSV file itself, so two sweeps on one file (through a symlink or a hard
+link too) cannot both run, and no lock file is left behind.
+
+Every cell is a function of the configuration: rows are appended as tasks finish, and when the
+sweep ends they are put in task order (:meth:`SweepFile.finish`, an atomic rename), so one sweep
+gives the same bytes whatever ``-j``, the scheduling or the interruptions.  What a run measures is
+kept apart, in the timings file (:mod:`teamgames.sweep.timings`).
 """
 
 from __future__ import annotations
@@ -23,36 +30,38 @@ import json
 import math
 import os
 import re
-import stat
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from ..errors import FormatError
+from . import _files
 from .config import SOLVERS, SweepTask, bounded_fraction, fmt_list
+from .timings import TIMING_COLUMNS, Timings, TimingsFile, read_timings
 
-__all__ = ["SWEEP_COLUMNS", "FILE_FORMAT", "sweep_digest", "read_sweep", "SweepFile"]
+__all__ = ["SWEEP_COLUMNS", "FILE_FORMAT", "sweep_digest", "read_sweep", "sweep_timings", "SweepFile"]
 
 #: The columns of a sweep's CSV file, in order.  Parameters that do not apply to a task are empty.
+#: No column holds a measurement of the run (times, workers: :data:`~teamgames.sweep.timings.TIMING_COLUMNS`).
 SWEEP_COLUMNS: tuple[str, ...] = (
     "task_id", "kind", "family", "game", "m", "n", "k", "gamma",
     "states", "team_actions", "adversary_actions", "successors", "seed", "claim",
     "tol", "time_limit",
-    "cor_value", "cor_lower", "cor_upper", "cor_status", "cor_seconds",
-    "dec_value", "dec_lower", "dec_upper", "dec_status", "dec_seconds",
+    "cor_value", "cor_lower", "cor_upper", "cor_status",
+    "dec_value", "dec_lower", "dec_upper", "dec_status",
     "ratio", "ratio_lower", "ratio_upper",
-    "verify_status", "detail", "error", "seconds", "worker",
+    "verify_status", "detail", "error",
 )
 
 #: The tag of the identity line.
-FILE_FORMAT = "teamgames.sweep/2"
+FILE_FORMAT = "teamgames.sweep/3"
 
-_IDENTITY = re.compile(r"# teamgames\.sweep/2 sweep=([0-9a-f]{64})")
+_IDENTITY = re.compile(r"# teamgames\.sweep/3 sweep=([0-9a-f]{64})")
 #: The largest count a CSV cell may hold (sizes, seeds): far beyond any game that fits in memory.
 _MAX_COUNT = 10**18
 _INTS = {"m", "n", "k", "states", "adversary_actions", "successors", "seed"}
-_FLOATS = {"tol", "time_limit", "seconds", "ratio", "ratio_lower", "ratio_upper"} | {
-    f"{pre}_{c}" for pre in SOLVERS.values() for c in ("value", "lower", "upper", "seconds")}
+_FLOATS = {"tol", "time_limit", "ratio", "ratio_lower", "ratio_upper"} | {
+    f"{pre}_{c}" for pre in SOLVERS.values() for c in ("value", "lower", "upper")}
 
 
 def sweep_digest(tasks: Iterable[SweepTask]) -> str:
@@ -85,6 +94,8 @@ class _Parsed:
 
 
 _TAG = f"# {FILE_FORMAT} sweep=".encode()
+#: Identity lines of earlier formats of the file, refused with their reason.
+_OLD_TAGS = {b"# teamgames.sweep/2 sweep=": "teamgames.sweep/2, whose rows hold timing columns"}
 
 
 def _read_checked(path: Path) -> bytes:
@@ -93,6 +104,12 @@ def _read_checked(path: Path) -> bytes:
     with open(path, "rb") as fh:
         head = fh.read(len(_TAG))
         if not _TAG.startswith(head) or (len(head) == len(_TAG) and head != _TAG):
+            for tag, what in _OLD_TAGS.items():
+                if head.startswith(tag):
+                    raise FormatError(
+                        f"{path}: a sweep file of an older format ({what}); this version reads and "
+                        f"writes {FILE_FORMAT}: run the sweep again to another file (this one is "
+                        "left as it is)")
             raise FormatError(f"{path}: not a teamgames sweep file (its first line is not the header "
                               f"'# {FILE_FORMAT} sweep=...'); refusing to use it")
         return head + fh.read()
@@ -146,12 +163,27 @@ def _value(column: str, text: str, where: str) -> Any:
     return text
 
 
+def sweep_timings(path: str | os.PathLike[str]) -> Timings:
+    """The timings of the sweep file ``path`` (:func:`teamgames.sweep.timings.read_timings`).
+
+    Raises
+    ------
+    FormatError
+        If ``path`` is not a sweep file.
+    """
+    p = Path(path)
+    return read_timings(p, _parse(_read_checked(p), str(p)).digest)
+
+
 def read_sweep(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Read a sweep CSV into dicts; numeric columns become numbers (empty cells None).
 
     A partial last line (from a killed run) is ignored.  Columns ``m, n, k, states,
     adversary_actions, successors, seed`` become ints and ``gamma`` a float (``"p/q"`` parsed
-    exactly, then converted; the text is kept as ``gamma_text``).
+    exactly, then converted; the text is kept as ``gamma_text``).  The measurements of the run
+    (:data:`~teamgames.sweep.timings.TIMING_COLUMNS`: ``seconds``, ``cor_seconds``, ``dec_seconds``,
+    ``worker``) are joined from the timings file beside it, by task id; they are None where it has
+    none (or is missing: :func:`sweep_timings` says why).
 
     Raises
     ------
@@ -161,6 +193,7 @@ def read_sweep(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """
     p = Path(path)
     parsed = _parse(_read_checked(p), str(p))
+    timings = read_timings(p, parsed.digest).by_task
     rows: list[dict[str, Any]] = []
     for i, rec in enumerate(parsed.records):
         where = f"{p}: row {i + 1}"
@@ -172,6 +205,8 @@ def read_sweep(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
                 row["gamma_text"] = v
             else:
                 row[c] = _value(c, v, where)
+        measured = timings.get(row["task_id"], {})
+        row.update({c: measured.get(c) for c in TIMING_COLUMNS})
         rows.append(row)
     return rows
 
@@ -201,16 +236,6 @@ def row_cells(task: SweepTask, result: Mapping[str, Any]) -> list[str]:
 # ------------------------------------------------------------------------------------- writing
 
 
-def _stat_regular(path: Path) -> os.stat_result | None:
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return None
-    if not stat.S_ISREG(st.st_mode):
-        raise FormatError(f"{path}: not a regular file; a sweep writes to a regular file only")
-    return st
-
-
 def _check_digest(parsed: _Parsed, digest: str, label: str) -> None:
     if parsed.digest != digest:
         raise FormatError(f"{label}: written by a different sweep (sweep={parsed.digest[:12]}..., this "
@@ -223,9 +248,11 @@ def inspect(path: Path, digest: str) -> set[str]:
     Raises
     ------
     FormatError
-        If ``path`` exists and is not a sweep file of this sweep.
+        If ``path`` exists and is not a sweep file of this sweep, or a file that is not a sweep's
+        timings file stands where its timings go.
     """
-    st = _stat_regular(path)
+    st = _files.stat_regular(path)
+    TimingsFile(path, digest).check()
     if st is None or st.st_size == 0:
         return set()
     data = _read_checked(path)
@@ -236,10 +263,18 @@ def inspect(path: Path, digest: str) -> set[str]:
     return {r[0] for r in parsed.records}
 
 
+def _line(cells: list[str]) -> bytes:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    return buf.getvalue().encode("utf-8")
+
+
 class SweepFile:
     """A sweep's CSV file, opened for appending under an exclusive lock on the file itself.
 
-    Use as a context manager: ``with SweepFile(path, digest) as f: f.append(cells)``.
+    Use as a context manager: ``with SweepFile(path, digest) as f: f.append(task, result)``, then
+    ``f.finish(order)`` once every task is done.  The timings file is written alongside, under the
+    same lock.
     """
 
     def __init__(self, path: Path, digest: str, *, retry_errors: bool = False) -> None:
@@ -248,52 +283,33 @@ class SweepFile:
         self.retry_errors = retry_errors
         self.done: set[str] = set()
         self._fd = -1
+        self._held: list[int] = []  # every inode this sweep locked: held until it ends
+        self.timings = TimingsFile(path, digest)
 
     def __enter__(self) -> "SweepFile":
         inspect(self.path, self.digest)  # refuse a foreign file before creating or locking anything
-        self._fd = self._lock(self.path)
+        self._fd = _files.lock(self.path)
+        self._held.append(self._fd)
         try:
             self._prepare()
+            self.timings.open()
         except BaseException:
-            os.close(self._fd)
+            self.__exit__()
             raise
         return self
 
     def __exit__(self, *exc: object) -> None:
-        os.close(self._fd)  # closing the descriptor releases the lock
-
-    @staticmethod
-    def _lock(path: Path) -> int:
-        import fcntl
-
-        _stat_regular(path)
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_APPEND, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+        self.timings.close()
+        for fd in self._held:  # closing the descriptors releases the locks
             os.close(fd)
-            raise FormatError(f"{path}: another sweep is writing to this file") from None
-        return fd
-
-    def _read(self) -> bytes:
-        os.lseek(self._fd, 0, os.SEEK_SET)
-        chunks = []
-        while chunk := os.read(self._fd, 1 << 20):
-            chunks.append(chunk)
-        return b"".join(chunks)
-
-    def _write(self, data: bytes) -> None:
-        view = memoryview(data)
-        while view:
-            view = view[os.write(self._fd, view):]
-        os.fsync(self._fd)
+        self._held.clear()
 
     def _prepare(self) -> None:
-        data = self._read()
+        data = _files.read_all(self._fd)
         header = _header(self.digest).encode()
         if header.startswith(data):  # new, empty, or a header cut by a kill
             os.ftruncate(self._fd, 0)
-            self._write(header)
+            _files.write_all(self._fd, header)
             return
         parsed = _parse(data, str(self.path))
         _check_digest(parsed, self.digest, str(self.path))
@@ -304,36 +320,40 @@ class SweepFile:
         if self.retry_errors and any(r[err] for r in parsed.records):
             kept = [ln for r, ln in zip(parsed.records, parsed.lines, strict=True) if not r[err]]
             self._replace(header + "".join(kept).encode())
-            parsed = _parse(self._read(), str(self.path))
+            parsed = _parse(_files.read_all(self._fd), str(self.path))
         self.done = {r[0] for r in parsed.records}
 
     def _replace(self, data: bytes) -> None:
-        """Write ``data`` to a temporary file, rename it over the CSV, and move the lock to it."""
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-        new_fd = self._lock(self.path)  # still holding the old inode's lock until this succeeds
-        os.close(self._fd)
-        self._fd = new_fd
+        """Rename a new file with ``data`` over the CSV; the old inode's lock is kept (another name,
+        a hard link, may still lead to it)."""
+        self._fd = _files.replace(self.path, data)
+        self._held.append(self._fd)
 
-    def append(self, cells: list[str]) -> None:
-        """Append one row, flushed and ``fsync``-ed."""
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow(cells)
-        self._write(buf.getvalue().encode("utf-8"))
+    def append(self, task: SweepTask, result: Mapping[str, Any]) -> None:
+        """Append one finished task: its row (flushed and ``fsync``-ed), then its timings."""
+        _files.write_all(self._fd, _line(row_cells(task, result)))
+        self.timings.append(task.task_id, result)
+
+    def finish(self, order: Sequence[str]) -> None:
+        """Put the rows (and the timings) in the order of the task ids ``order``.
+
+        The file is rewritten only if its rows are out of that order, by an atomic rename (a kill
+        leaves the rows in the old order or the new one, never a mix).
+        """
+        self.timings.finish(order)  # first: once the CSV is renamed, another sweep may take it
+        data = _files.read_all(self._fd)
+        parsed = _parse(data, str(self.path))
+        rank = {t: i for i, t in enumerate(order)}
+        ids = [r[0] for r in parsed.records]
+        keyed = sorted(range(len(ids)), key=lambda i: (rank.get(ids[i], len(rank)), i))
+        if keyed != list(range(len(ids))) or parsed.complete < len(data):
+            self._replace(_header(self.digest).encode() + "".join(parsed.lines[i] for i in keyed).encode())
 
 
 @contextlib.contextmanager
 def exclusive(path: Path) -> Iterator[None]:
     """Hold the lock a sweep holds on ``path`` (as if a sweep were writing to it); for tests."""
-    fd = SweepFile._lock(path)
+    fd = _files.lock(path)
     try:
         yield
     finally:

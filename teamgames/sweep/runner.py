@@ -18,7 +18,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 from ..errors import FormatError
 from ..workers import SCHEDULER_PROTOCOLS, check_jobs, check_scheduler_address, connect_scheduler, max_jobs
 from .config import SweepTask
-from .csvfile import SweepFile, row_cells, sweep_digest
+from .csvfile import SweepFile, sweep_digest
 from .tasks import execute, run_task
 
 __all__ = ["SweepReport", "run_sweep", "max_jobs", "check_scheduler_address", "SCHEDULER_PROTOCOLS",
@@ -101,7 +101,8 @@ def run_sweep(
     retry_errors: bool = False,
     connect_timeout: float = 10.0,
 ) -> SweepReport:
-    """Run the tasks not yet in ``output`` and append one CSV row per task as each finishes.
+    """Run the tasks not yet in ``output``, append one CSV row per task as each finishes, and put
+    the rows in task order at the end.
 
     Parameters
     ----------
@@ -147,6 +148,12 @@ def run_sweep(
     appending; tasks whose row is complete are never run again, so a restarted sweep ends with
     exactly one row per task.  A task that raises is recorded with its ``error`` column set and is
     not run again on resume unless ``retry_errors`` is set.
+
+    No cell depends on the run: once every task is done, the rows are put in the order of
+    ``tasks`` (an atomic rename), so the file's bytes are a function of the tasks and their results
+    whatever ``n_jobs``, the scheduling or the interruptions.  Each task's wall time, its solvers'
+    times and the worker that ran it go to the timings file beside it
+    (:mod:`teamgames.sweep.timings`).
     """
     start = time.perf_counter()
     task_list = list(tasks)
@@ -198,11 +205,12 @@ def _run_locked(task_list: list[SweepTask], sweep_file: SweepFile, *, n_jobs: in
     if progress is not None:
         progress(0, len(pending), resumed)
     for task, result in results:
-        sweep_file.append(row_cells(task, result))
+        sweep_file.append(task, result)
         completed += 1
         errors += bool(result.get("error"))
         if progress is not None:
             rate = completed / max(time.perf_counter() - start, 1e-9)
             progress(completed, len(pending), f"{rate:.2f} tasks/s{resumed}")
+    sweep_file.finish([t.task_id for t in task_list])
     return SweepReport(sweep_file.path, len(task_list), skipped, completed, errors,
                        time.perf_counter() - start, backend)

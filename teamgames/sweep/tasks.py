@@ -83,7 +83,8 @@ def run_task(task: SweepTask) -> dict[str, Any]:
 
     Family, random and game-file tasks build (or read) the game and call each configured solver
     (:func:`teamgames.correlated.solve_correlated`, :func:`teamgames.decentralized.solve_decentralized`),
-    recording value, certified bounds, status and time; with both solvers the row also holds the
+    recording value, certified bounds, status and time (the times, ``cor_seconds`` and
+    ``dec_seconds``, go to the timings file, not the results); with both solvers the row also holds the
     ratio ``E_cor / E_dec`` and its certified interval ``[cor_lower / dec_upper, cor_upper / dec_lower]``.
     Verify tasks run :func:`teamgames.verify.verify_report` and record whether the toolkit's numbers
     agree with its proofs (``verify_status``: ``consistent`` or ``inconsistent``), the values it
@@ -110,7 +111,11 @@ def run_task(task: SweepTask) -> dict[str, Any]:
 
 
 def execute(task_function: Callable[[SweepTask], Mapping[str, Any]], task: SweepTask) -> dict[str, Any]:
-    """Run a task in a worker, timing it and turning an exception into an ``error`` column."""
+    """Run a task in a worker, timing it and turning an exception into an ``error`` column.
+
+    ``seconds`` and ``worker`` (``host:pid``) are measurements of the run, written to the timings
+    file (:mod:`teamgames.sweep.timings`).
+    """
     start = time.perf_counter()
     try:
         result = dict(task_function(task))
