@@ -28,7 +28,8 @@ if TYPE_CHECKING:
     from .policy import JointPolicy
 
 __all__ = ["chain", "prop1", "normal_form", "random_game", "parse_discount", "agreement_game",
-           "repeated_agreement_game", "uniform_agreement_policy"]
+           "repeated_agreement_game", "uniform_agreement_policy", "check_chain_size",
+           "check_random_game_size"]
 
 
 #: Bytes per row of the index and value lists :func:`chain` builds before the game.
@@ -50,6 +51,30 @@ def _check_int(name: str, value: Any, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < low:
         raise GameValidationError(f"{name}: expected an integer >= {low}, got {value!r}")
     return int(value)
+
+
+def check_chain_size(m: int, n: int, k: int, *, memory_limit: int | None = None) -> None:
+    """Refuse, before anything is allocated, a :func:`chain` game too large to build.
+
+    The game has ``R = k m^(n-1) m`` rows and one transition entry per row, exact; its memory is
+    estimated by :func:`teamgames.memory.game_bytes` plus the lists built on the way.
+
+    Raises
+    ------
+    ResourceLimitError
+        If ``R`` exceeds the row limits, or the estimate exceeds ``memory_limit`` (None: the
+        default 4 GiB), naming the estimate and the limit.
+    """
+    if (n - 1) * math.log2(m) > 64:  # m^(n-1) itself would be a huge integer: refuse it unbuilt
+        raise ResourceLimitError(f"chain: m={m}, n={n}, k={k} gives more than 2^64 rows, too large")
+    n_joint = m ** (n - 1)
+    rows = k * n_joint * m
+    if rows > MAX_JOINT_ROWS or rows * k > MAX_DENSE_ENTRIES:
+        raise ResourceLimitError(f"chain: m={m}, n={n}, k={k} gives {rows} rows, too large")
+    check_memory(game_bytes(rows=rows, entries=rows, exact=True) + rows * _CHAIN_LIST_BYTES,
+                 limit=memory_limit, what="chain",
+                 detail=f"m={m}, n={n}, k={k}: {k} states x {n_joint} joint actions x {m} adversary "
+                        f"actions, exact")
 
 
 def chain(m: int, n: int, k: int, gamma: Any = Fraction(9, 10), *,
@@ -84,15 +109,9 @@ def chain(m: int, n: int, k: int, gamma: Any = Fraction(9, 10), *,
     n = _check_int("n", n, 2)
     k = _check_int("k", k, 1)
     g = parse_discount(gamma)
+    check_chain_size(m, n, k, memory_limit=memory_limit)
     team = n - 1
     n_joint = m**team
-    rows = k * n_joint * m
-    if rows > MAX_JOINT_ROWS or rows * k > MAX_DENSE_ENTRIES:
-        raise ResourceLimitError(f"chain: m={m}, n={n}, k={k} gives {rows} rows, too large")
-    check_memory(game_bytes(rows=rows, entries=rows, exact=True) + rows * _CHAIN_LIST_BYTES,
-                 limit=memory_limit, what="chain",
-                 detail=f"m={m}, n={n}, k={k}: {k} states x {n_joint} joint actions x {m} adversary "
-                        f"actions, exact")
     one, zero = Fraction(1), Fraction(0)
     shape = (k, *([m] * team), m)
     reward = np.full(shape, zero, dtype=object)
@@ -172,6 +191,39 @@ def normal_form(payoff: Any, *, name: str = "normal-form") -> TeamGame:
     )
 
 
+def check_random_game_size(n_states: int, team_actions: Sequence[int], adversary_actions: int, *,
+                           successors: int | None = None, memory_limit: int | None = None) -> None:
+    """Refuse, before anything is drawn, a :func:`random_game` too large to build.
+
+    The game has ``R = S J B`` rows (``J`` the product of ``team_actions``) and ``R`` times the row
+    length transition entries (``S`` for dense rows; ``successors`` for sparse ones, drawn from a
+    dense permutation when they are more than a quarter of ``S``), estimated by
+    :func:`teamgames.memory.game_bytes`.
+
+    Raises
+    ------
+    ResourceLimitError
+        If ``R`` or a dense transition exceeds the limits of :mod:`teamgames.game`, or the estimate
+        exceeds ``memory_limit`` (None: the default 4 GiB), naming the estimate and the limit.
+    """
+    n_joint = math.prod(team_actions)
+    b = adversary_actions
+    n_rows = n_states * n_joint * b
+    if n_rows > MAX_JOINT_ROWS:
+        raise ResourceLimitError(f"random_game: {n_rows} rows exceed the limit {MAX_JOINT_ROWS}")
+    if successors is None and n_rows * n_states > MAX_DENSE_ENTRIES:
+        raise ResourceLimitError(
+            f"random_game: a dense transition with {n_rows * n_states} entries is too large; "
+            f"pass successors=")
+    per_row = n_states if successors is None else min(int(successors), n_states)
+    if successors is not None and per_row * 4 > n_states:
+        per_row = n_states  # the successors are drawn from a dense random permutation per row
+    check_memory(game_bytes(rows=n_rows, entries=n_rows * per_row, exact=False), limit=memory_limit,
+                 what="random_game",
+                 detail=f"{n_states} states x {n_joint} joint actions x {b} adversary actions x "
+                        f"{per_row} {'successors' if successors is not None else 'states per dense row'}")
+
+
 def random_game(
     n_states: int,
     team_actions: Sequence[int],
@@ -227,21 +279,8 @@ def random_game(
     if not (math.isfinite(reward_low) and math.isfinite(reward_high) and reward_low <= reward_high):
         raise GameValidationError("reward_low, reward_high: need finite reward_low <= reward_high")
     gen = as_generator(rng)
-    n_joint = math.prod(t)
-    n_rows = n_states * n_joint * b
-    if n_rows > MAX_JOINT_ROWS:
-        raise ResourceLimitError(f"random_game: {n_rows} rows exceed the limit {MAX_JOINT_ROWS}")
-    if successors is None and n_rows * n_states > MAX_DENSE_ENTRIES:
-        raise ResourceLimitError(
-            f"random_game: a dense transition with {n_rows * n_states} entries is too large; "
-            f"pass successors=")
-    per_row = n_states if successors is None else min(int(successors), n_states)
-    if successors is not None and per_row * 4 > n_states:
-        per_row = n_states  # the successors are drawn from a dense random permutation per row
-    check_memory(game_bytes(rows=n_rows, entries=n_rows * per_row, exact=False), limit=memory_limit,
-                 what="random_game",
-                 detail=f"{n_states} states x {n_joint} joint actions x {b} adversary actions x "
-                        f"{per_row} {'successors' if successors is not None else 'states per dense row'}")
+    check_random_game_size(n_states, t, b, successors=successors, memory_limit=memory_limit)
+    n_rows = n_states * math.prod(t) * b
     reward = gen.uniform(reward_low, reward_high, size=(n_states, *t, b))
     mass = 1.0 - float(end_probability)
     if successors is None:

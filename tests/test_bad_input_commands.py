@@ -520,3 +520,60 @@ def test_counts_beyond_their_work_limit_or_grammar_are_refused(capsys, argv, fra
         cli.build_parser().parse_args(argv)
     err = capsys.readouterr().err
     assert exc.value.code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, err
+
+
+# ------------------------------------------------------------------------- names and sizes
+
+
+@pytest.mark.parametrize("value, item, shown", [("2,x", 2, "'x'"), ("x,2", 1, "'x'"),
+                                                ("2,3,abc", 3, "'abc'"), ("2x0", 2, "'0'")])
+def test_team_actions_name_the_bad_item_as_written(capsys, tmp_path, value, item, shown):
+    """``--team-actions 2,x`` named its bad item ``''`` (the x was read as a separator)."""
+    for argv in (["game", "make", "random", "--states", "2", "--adversary-actions", "2", "-o",
+                  str(tmp_path / "g.json")],
+                 ["game", "show", "--family", "random", "--states", "2", "--adversary-actions", "2"]):
+        err = assert_refused(capsys, *argv, "--team-actions", value, fragment="--team-actions")
+        assert f"item {item} " in err and shown in err, err
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_duplicate_solvers_in_a_sweep_config_are_refused(capsys, tmp_path):
+    for config, key in ((_prop1_config(solvers=["correlated", "correlated"]), "c.json.solvers[1]"),
+                        ({"family": [{"family": "prop1", "m": 2, "n": 3,
+                                      "solvers": ["decentralized", "correlated", "decentralized"]}]},
+                         "c.json.family[0].solvers[2]")):
+        for extra in ((), ("--dry-run",)):
+            err = _sweep_refused(capsys, tmp_path, "c.json", json.dumps(config), *extra, fragment=key)
+            assert "twice" in err
+
+
+# 400 states x 36 joint actions x 8 adversary actions, dense rows: about 4.3 GiB to build, more than
+# the default limit of 4 GiB (teamgames.memory); 100 x 16 x 4 dense rows: about 61 MiB.
+_TOO_LARGE = {"solvers": ["correlated"], "random": [{"states": 400, "team_actions": [6, 6],
+                                                       "adversary_actions": 8, "seeds": 1}]}
+_MID_SIZE = {"solvers": ["correlated"], "random": [{"states": 100, "team_actions": [4, 4],
+                                                      "adversary_actions": 4, "seeds": 1}]}
+
+
+@pytest.mark.parametrize("extra", [(), ("--dry-run",)])
+def test_a_sweep_task_too_large_to_build_is_refused_before_it_starts(capsys, tmp_path, extra):
+    """It passed --dry-run, and the run recorded an error row after starting workers."""
+    err = _sweep_refused(capsys, tmp_path, "c.json", json.dumps(_TOO_LARGE), *extra,
+                         fragment="random:states=400:team=6x6")
+    assert "more than the memory limit of 4.0 GiB" in err and "needs about" in err
+    assert not (tmp_path / "c.csv").exists()
+
+
+def test_sweep_memory_limit_decides_which_games_may_be_built(capsys, tmp_path):
+    cfg = tmp_path / "c.json"
+    cfg.write_text(json.dumps(_MID_SIZE))
+    assert run_main(capsys, "sweep", str(cfg), "--dry-run")[0] == 0
+    err = assert_refused(capsys, "sweep", str(cfg), "--dry-run", "--memory-limit", "10M",
+                         fragment="more than the memory limit of 10.0 MiB")
+    assert "needs about" in err
+    # the limit is not part of the sweep's identity: the same file resumes under another limit
+    from teamgames.sweep import load_sweep_config, sweep_digest
+
+    tasks = load_sweep_config(cfg).tasks
+    limited = [type(t)(t.task_id, t.kind, {**t.params, "memory_limit": 10**9}) for t in tasks]
+    assert sweep_digest(limited) == sweep_digest(tasks)

@@ -131,8 +131,12 @@ nonnegative_float = finite_float(positive=False)
 
 
 def _int_list(text: str) -> list[int]:
-    """Action counts ``3,3,3`` (or ``3x3x3``): every item an integer ``>= 1``, none empty."""
-    items = text.replace("x", ",").split(",")
+    """Action counts ``3,3,3`` (or ``3x3x3``): every item an integer ``>= 1``, none empty.
+
+    The items are split at commas when there is one, else at ``x``, so that a bad item is named as
+    written (``2,x``: item 2 is ``'x'``, not an empty string).
+    """
+    items = text.split(",") if "," in text else text.split("x")
     out = []
     for k, item in enumerate(items):
         try:

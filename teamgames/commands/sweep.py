@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import Progress, add_format_option, emit, format_table, positive_float
+from ._common import Progress, add_format_option, add_memory_limit, emit, format_table, positive_float
 
 __all__ = ["add_parser", "run"]
 
@@ -36,6 +36,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--retry-errors", action="store_true",
                    help="remove the rows of failed tasks from the output first, so they run again")
     p.add_argument("--dry-run", action="store_true", help="list the tasks still to run and stop")
+    add_memory_limit(p)
     add_format_option(p)
     p.set_defaults(run=run)
 
@@ -46,6 +47,7 @@ def _num(x: Any, spec: str = ".4g") -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; print the summary table (or JSON)."""
+    import dataclasses
     from pathlib import Path
 
     from ..errors import FormatError
@@ -60,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         timings_path,
     )
     from ..sweep.csvfile import inspect
+    from ..sweep.tasks import check_task_sizes
     from ._output import check_output
 
     if args.scheduler is None and (args.jobs == 0 or args.jobs < -1 or args.jobs > max_jobs()):
@@ -68,27 +71,32 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
     config = load_sweep_config(args.config)
+    tasks = list(config.tasks)
+    if args.memory_limit is not None:
+        tasks = [dataclasses.replace(t, params={**t.params, "memory_limit": args.memory_limit})
+                 for t in tasks]
+    check_task_sizes(tasks)  # a game too large to build is refused now, not recorded as an error row
     output = Path(args.output) if args.output else Path(args.config).with_suffix(".csv")
     if output == Path(args.config):
         raise FormatError(f"--output: {output} is the configuration itself; give a .csv file")
-    inputs = [args.config, *(t.params["path"] for t in config.tasks if t.kind == "game")]
+    inputs = [args.config, *(t.params["path"] for t in tasks if t.kind == "game")]
     check_output(output, inputs=inputs)
     check_output(timings_path(output), inputs=inputs)
     if args.dry_run:
-        done = inspect(output, sweep_digest(config.tasks))
-        pending = [t.task_id for t in config.tasks if t.task_id not in done]
-        emit(args, {"config": str(args.config), "output": str(output), "total": len(config.tasks),
+        done = inspect(output, sweep_digest(tasks))
+        pending = [t.task_id for t in tasks if t.task_id not in done]
+        emit(args, {"config": str(args.config), "output": str(output), "total": len(tasks),
                     "pending": pending},
-             lambda: "\n".join(pending) + f"\n{len(pending)} of {len(config.tasks)} tasks to run")
+             lambda: "\n".join(pending) + f"\n{len(pending)} of {len(tasks)} tasks to run")
         return 0
     progress = Progress.for_args(args, f"sweep {config.name}")
     try:
-        report = run_sweep(config.tasks, output, n_jobs=args.jobs, scheduler=args.scheduler,
+        report = run_sweep(tasks, output, n_jobs=args.jobs, scheduler=args.scheduler,
                            progress=progress, retry_errors=args.retry_errors,
                            connect_timeout=args.connect_timeout)
     finally:
         progress.close()
-    ids = {t.task_id for t in config.tasks}
+    ids = {t.task_id for t in tasks}
     summary = summarize_sweep([r for r in read_sweep(output) if r["task_id"] in ids])
     data = {
         "config": str(args.config), "output": str(output), "backend": report.backend,

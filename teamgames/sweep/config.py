@@ -158,6 +158,8 @@ def _solvers(value: Any, where: str) -> tuple[str, ...]:
     for i, s in enumerate(out):
         if not isinstance(s, str) or s not in SOLVERS:
             raise FormatError(f"{where}[{i}]: unknown solver {_short(s)} (choose from {', '.join(SOLVERS)})")
+        if s in out[:i]:
+            raise FormatError(f"{where}[{i}]: solver {s!r} is given twice")
     if not out:
         raise FormatError(f"{where}: empty list")
     return out

@@ -68,11 +68,13 @@ def sweep_digest(tasks: Iterable[SweepTask]) -> str:
     """The SHA-256 (hex) that identifies a sweep: every task's id, kind and parameters, in order.
 
     A game task's ``path`` is left out (the file's content is in ``game_sha256``), so a sweep keeps
-    its identity when its directory moves.
+    its identity when its directory moves; so is ``memory_limit`` (``sweep --memory-limit``), which
+    decides whether a task may run, not its result.
     """
     h = hashlib.sha256()
     for t in tasks:
-        params = {k: v for k, v in t.params.items() if not (t.kind == "game" and k == "path")}
+        params = {k: v for k, v in t.params.items()
+                  if k != "memory_limit" and not (t.kind == "game" and k == "path")}
         h.update(json.dumps([t.task_id, t.kind, params], sort_keys=True, default=str).encode())
         h.update(b"\n")
     return h.hexdigest()

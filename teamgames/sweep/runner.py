@@ -19,7 +19,7 @@ from ..errors import FormatError
 from ..workers import SCHEDULER_PROTOCOLS, check_jobs, check_scheduler_address, connect_scheduler, max_jobs
 from .config import SweepTask
 from .csvfile import SweepFile, sweep_digest
-from .tasks import execute, run_task
+from .tasks import check_task_sizes, execute, run_task
 
 __all__ = ["SweepReport", "run_sweep", "max_jobs", "check_scheduler_address", "SCHEDULER_PROTOCOLS",
            "MAX_CONNECT_TIMEOUT"]
@@ -137,6 +137,9 @@ def run_sweep(
     FormatError
         If ``output`` exists and is not this sweep's file, task ids repeat, ``n_jobs`` is out of
         range, the scheduler address is malformed, or another sweep holds the file's lock.
+    ResourceLimitError
+        If a task's game is too large to build (:func:`~teamgames.sweep.tasks.check_task_sizes`),
+        before anything is written.
     OSError
         If the scheduler does not answer within ``connect_timeout``.
 
@@ -160,6 +163,7 @@ def run_sweep(
     ids = [t.task_id for t in task_list]
     if len(set(ids)) != len(ids):
         raise FormatError("sweep: task ids repeat")
+    check_task_sizes(task_list)
     if scheduler is None:
         check_jobs(n_jobs)
     elif isinstance(scheduler, str):

@@ -8,11 +8,11 @@ import socket
 import time
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from .config import SOLVERS, SweepTask
 
-__all__ = ["run_task", "execute"]
+__all__ = ["run_task", "execute", "check_task_sizes"]
 
 
 def _gamma_value(g: str | float) -> Any:
@@ -42,10 +42,42 @@ def _build_game(task: SweepTask) -> Any:
         from ..openspiel import from_openspiel
 
         return from_openspiel(p["spec"], team=p["team"], adversary=p["adversary"])
+    limit = p.get("memory_limit")
     if task.kind == "family":
-        return families.chain(p["m"], p["n"], p["k"], _gamma_value(p["gamma"]))
+        return families.chain(p["m"], p["n"], p["k"], _gamma_value(p["gamma"]), memory_limit=limit)
     return families.random_game(p["states"], p["team_actions"], p["adversary_actions"],
-                                gamma=_gamma_value(p["gamma"]), successors=p["successors"], rng=p["seed"])
+                                gamma=_gamma_value(p["gamma"]), successors=p["successors"], rng=p["seed"],
+                                memory_limit=limit)
+
+
+def check_task_sizes(tasks: Iterable[SweepTask]) -> None:
+    """Refuse a sweep with a family or random task whose game is too large to build.
+
+    Each game's size is known from its parameters (tasks without them, made by hand for another
+    ``task_function``, are not checked); the memory building it needs is estimated as
+    the builders do (:func:`teamgames.families.check_chain_size`,
+    :func:`teamgames.families.check_random_game_size`) against the task's ``memory_limit``
+    parameter (``sweep --memory-limit``; the default 4 GiB without it), before any task runs.
+
+    Raises
+    ------
+    ResourceLimitError
+        Naming the first such task, the estimate and the limit.
+    """
+    from .. import families
+    from ..errors import ResourceLimitError
+
+    for task in tasks:
+        p = task.params
+        try:
+            if task.kind == "family" and {"m", "n", "k"} <= p.keys():
+                families.check_chain_size(p["m"], p["n"], p["k"], memory_limit=p.get("memory_limit"))
+            elif task.kind == "random" and {"states", "team_actions", "adversary_actions"} <= p.keys():
+                families.check_random_game_size(p["states"], p["team_actions"], p["adversary_actions"],
+                                                successors=p.get("successors"),
+                                                memory_limit=p.get("memory_limit"))
+        except ResourceLimitError as exc:
+            raise ResourceLimitError(f"task {task.task_id}: {exc}") from None
 
 
 def _solve(game: Any, solver: str, *, tol: float, time_limit: float | None) -> Any:
