@@ -372,6 +372,10 @@ def test_killed_cli_sweep_of_real_solves_resumes(tmp_path):
     assert ids == [t.task_id for t in load_sweep_config(cfg).tasks]  # each once, in task order
     rows = read_sweep(out)
     assert all(not r["error"] and r["dec_upper"] <= r["cor_upper"] + 1e-6 for r in rows)  # E_dec <= E_cor
+    whole = tmp_path / "whole.csv"  # uninterrupted, one worker: the same bytes
+    subprocess.run(cmd[:-2] + ["-j", "1", "-o", str(whole)], check=True, timeout=300, env=env,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert whole.read_bytes() == out.read_bytes()
 
 
 # ------------------------------------------------------------------------------------ game files
