@@ -179,7 +179,10 @@ class TimingsFile:
     def finish(self, order: Sequence[str]) -> None:
         """Rewrite the file with one row per task of ``order`` that has one, in that order."""
         data = _files.read_all(self._fd)
-        rows, _, _ = _parse(data, self.digest, str(self.path))
+        try:
+            rows, _, _ = _parse(data, self.digest, str(self.path))
+        except FormatError:  # changed by someone else during the run: the measurements are lost
+            rows = {}
         new = _header(self.digest) + b"".join(_cells(t, rows[t]) for t in order if t in rows)
         if new != data:
             fd = _files.replace(self.path, new)
