@@ -577,3 +577,15 @@ def test_sweep_memory_limit_decides_which_games_may_be_built(capsys, tmp_path):
     tasks = load_sweep_config(cfg).tasks
     limited = [type(t)(t.task_id, t.kind, {**t.params, "memory_limit": 10**9}) for t in tasks]
     assert sweep_digest(limited) == sweep_digest(tasks)
+
+
+def test_game_import_never_replaces_a_fifo(capsys, tmp_path):
+    """``game import -o`` renamed its temporary file over whatever stood at the output."""
+    pytest.importorskip("pyspiel")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert_refused(capsys, "game", "import", "matching_pennies_3p", "--team", "0,1", "--adversary", "2",
+                   "-o", str(fifo), fragment="not a regular file")
+    import stat
+
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)

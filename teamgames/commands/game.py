@@ -101,7 +101,10 @@ def run_import(args: argparse.Namespace) -> int:
 
     from .. import io
     from ..openspiel import MAX_IMPORT_STATES, import_openspiel
+    from ._output import check_output
 
+    if args.output != "-":
+        check_output(args.output)  # a device or a FIFO is refused before the import runs
     limit = MAX_IMPORT_STATES if args.max_states is None else args.max_states
     imp = import_openspiel(args.spec, team=args.team, adversary=args.adversary, max_states=limit)
     game = imp.game
