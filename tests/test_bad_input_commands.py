@@ -55,6 +55,16 @@ def test_solve_save_policy_refuses_to_overwrite_its_game(capsys, tmp_path, game_
     assert _snapshot(tmp_path) == before
 
 
+def test_evaluate_refuses_to_overwrite_its_policy(capsys, tmp_path):
+    policy = tmp_path / "policy.json"
+    code, _, err = run_main(capsys, "solve", "prop1", "--m", "2", "--n", "3", "-o", str(policy))
+    assert code == 0, err
+    before = _snapshot(tmp_path)
+    assert_refused(capsys, "evaluate", "prop1", "--m", "2", "--n", "3", str(policy), "-o", str(policy),
+                   fragment="input")
+    assert _snapshot(tmp_path) == before
+
+
 def test_game_make_refuses_to_overwrite_its_payoff(capsys, tmp_path):
     payoff = tmp_path / "payoff.json"
     payoff.write_text("[[1, 0], [0, 1]]")
@@ -68,6 +78,7 @@ def test_game_make_refuses_to_overwrite_its_payoff(capsys, tmp_path):
     ["game", "make", "prop1", "--m", "2", "--n", "3"],
     ["learn", "prop1", "--m", "2", "--n", "3", *_LEARN],
     ["solve", "prop1", "--m", "2", "--n", "3", "--save-policy"],
+    ["verify", "prop1", "--m", "2", "--n", "3"],
 ])
 def test_a_device_is_never_replaced(capsys, argv):
     """``-o /dev/full`` is refused before anything runs: no temporary file is renamed over it."""

@@ -9,6 +9,7 @@ out of order, a partial line) then resumed against an uninterrupted one.
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -70,6 +71,30 @@ def test_random_games_of_two_seeds_differ(capsys, tmp_path):
 def test_solve_policy(capsys, tmp_path, equilibrium):
     _twice(capsys, tmp_path, "policy.json", "solve", "chain", "--m", "2", "--n", "3", "--k", "2",
            "--equilibrium", equilibrium)
+
+
+def test_verify_report(capsys, tmp_path):
+    data = _twice(capsys, tmp_path, "report.json", "verify", "prop1", "--m", "2", "--n", "3")
+    report = json.loads(data)
+    assert report["proposition"] == "prop1" and "seconds" not in report and report["consistent"]
+
+
+def test_verify_report_of_all_parts_has_no_time(capsys, tmp_path):
+    path = tmp_path / "all.json"
+    code, _, err = run_main(capsys, "verify", "all", "--m", "2", "--n", "3", "--k", "2", "--samples", "1",
+                            "-o", str(path))
+    report = json.loads(path.read_text())
+    assert code == 0, err
+    assert "seconds" not in report and all("seconds" not in part for part in report["parts"].values())
+
+
+def test_evaluate_result(capsys, tmp_path):
+    policy = tmp_path / "policy.json"
+    game = ["chain", "--m", "2", "--n", "3", "--k", "2", "--gamma", "1/2"]
+    code, _, err = run_main(capsys, "solve", *game, "--equilibrium", "decentralized", "-o", str(policy))
+    assert code == 0, err
+    data = json.loads(_twice(capsys, tmp_path, "value.json", "evaluate", *game, str(policy), "--exact"))
+    assert data["exact"] is not None and data["value"] == pytest.approx(float(Fraction(data["exact"])))
 
 
 @pytest.mark.parametrize("learner", [["--learner", "q"], ["--learner", "pg"],

@@ -32,6 +32,8 @@ def add_parser(sub: Any) -> None:
                    help="a teamgames.policy/1 file (or a teamgames.run/1 learning run)")
     p.add_argument("--exact", action="store_true",
                    help="also prove the value in exact rational arithmetic (rational game and policy)")
+    p.add_argument("-o", "--output", metavar="FILE", default=None,
+                   help="also write the JSON result to this file")
     add_format_option(p)
     p.set_defaults(run=run)
 
@@ -44,6 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from ..numerics import fraction_str
     from ._common import game_from_args
 
+    inputs = [p for p in (getattr(args, "game", None), getattr(args, "payoff", None), args.policy) if p]
+    if args.output is not None:
+        from ._output import check_output
+
+        check_output(args.output, inputs=inputs)
     game = game_from_args(args)
     if args.exact and not game.is_exact:
         raise GameValidationError(
@@ -85,5 +92,11 @@ def run(args: argparse.Namespace) -> int:
         header = ["state", "value", "best response"] + (["exact"] if data["exact_values"] else [])
         return "\n".join(head + [format_table(rows, header)])
 
+    if args.output is not None:
+        import json
+
+        from ._output import write_output_text
+
+        write_output_text(args.output, json.dumps(data, indent=2) + "\n", inputs=inputs)
     emit(args, data, text)
     return 0

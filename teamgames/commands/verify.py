@@ -9,6 +9,7 @@ not an error), 1 when they disagree, 2 on bad input.
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import textwrap
 from typing import Any
@@ -54,6 +55,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--samples", type=int_between(1, MAX_SAMPLES), default=5,
                    help=f"random games for prop3/pou (default 5, at most {MAX_SAMPLES})")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the random games (default 0)")
+    p.add_argument("-o", "--output", metavar="REPORT.json", default=None,
+                   help="also write the JSON report to this file, without the run time (the same "
+                        "arguments give the same bytes)")
     add_format_option(p)
     p.set_defaults(run=run)
 
@@ -189,14 +193,32 @@ def render_text(rep: dict[str, Any], *, width: int | None = None) -> str:
     return "\n\n".join(out)
 
 
+def _without_seconds(data: Any) -> Any:
+    """The JSON ``data`` without its clock readings (every ``"seconds"`` key, at any depth)."""
+    if isinstance(data, dict):
+        return {k: _without_seconds(v) for k, v in data.items() if k != "seconds"}
+    if isinstance(data, list):
+        return [_without_seconds(v) for v in data]
+    return data
+
+
 def run(args: argparse.Namespace) -> int:
     from ..audit import verify_report
 
+    if args.output is not None:
+        from ._output import check_output
+
+        check_output(args.output)
     with native_stdout_to_stderr():
         rep = verify_report(args.proposition, m=args.m, n=args.n, k=args.k, gamma=args.gamma,
                             dec_time=args.dec_time, seed=args.seed, samples=args.samples)
     full = rep.to_json()
     # the JSON of "all" leaves the proofs out of its parts (each part's checks name them)
     data = rep.to_json(with_proofs=False) if rep.proposition == "all" else full
+    if args.output is not None:
+        from ._common import jsonable
+        from ._output import write_output_text
+
+        write_output_text(args.output, json.dumps(_without_seconds(jsonable(data)), indent=2) + "\n")
     emit(args, data, lambda: render_text(full))
     return 0 if rep.consistent else 1
