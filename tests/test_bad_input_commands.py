@@ -55,6 +55,16 @@ def test_solve_save_policy_refuses_to_overwrite_its_game(capsys, tmp_path, game_
     assert _snapshot(tmp_path) == before
 
 
+def test_evaluate_refuses_to_overwrite_its_policy(capsys, tmp_path):
+    policy = tmp_path / "policy.json"
+    code, _, err = run_main(capsys, "solve", "prop1", "--m", "2", "--n", "3", "-o", str(policy))
+    assert code == 0, err
+    before = _snapshot(tmp_path)
+    assert_refused(capsys, "evaluate", "prop1", "--m", "2", "--n", "3", str(policy), "-o", str(policy),
+                   fragment="input")
+    assert _snapshot(tmp_path) == before
+
+
 def test_game_make_refuses_to_overwrite_its_payoff(capsys, tmp_path):
     payoff = tmp_path / "payoff.json"
     payoff.write_text("[[1, 0], [0, 1]]")
@@ -68,6 +78,7 @@ def test_game_make_refuses_to_overwrite_its_payoff(capsys, tmp_path):
     ["game", "make", "prop1", "--m", "2", "--n", "3"],
     ["learn", "prop1", "--m", "2", "--n", "3", *_LEARN],
     ["solve", "prop1", "--m", "2", "--n", "3", "--save-policy"],
+    ["verify", "prop1", "--m", "2", "--n", "3"],
 ])
 def test_a_device_is_never_replaced(capsys, argv):
     """``-o /dev/full`` is refused before anything runs: no temporary file is renamed over it."""
@@ -265,7 +276,7 @@ def test_sweep_output_device(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("content", [b"my notes\nsecond line, no newline", b"a,b\n1,2\n", b"",
-                                     b"# teamgames.sweep/2 sweep=abc\n"])
+                                     b"# teamgames.sweep/3 sweep=abc\n"])
 def test_a_file_that_is_not_a_sweep_csv_is_never_touched(capsys, tmp_path, content):
     notes = tmp_path / "notes.txt"
     notes.write_bytes(content)
@@ -343,7 +354,8 @@ def test_the_sweep_lock_is_per_file(tmp_path, via):
     assert len(seen) == 1 and "another sweep" in seen[0]
     rows = out.read_text().splitlines()
     assert len(rows) == 2 + 3  # the header and one row per task: no duplicate rows
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.csv", "s.csv"]  # no *.lock files
+    # no *.lock files: the results, their timings, and the other name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.csv", "s.csv", "s.timings.csv"]
 
 
 # ------------------------------------------------------------------------------------- plot
@@ -391,7 +403,7 @@ def test_plot_of_bad_csv_cells(capsys, tmp_path, sweep_csv, column, value):
 
 
 @pytest.mark.parametrize("content", [bytes(range(256)) * 4, b"\x89PNG\r\n\x1a\n\x00\x00",
-                                     b"# teamgames.sweep/2 sweep=" + b"0" * 64 + b"\n\x00\x00\n"])
+                                     b"# teamgames.sweep/3 sweep=" + b"0" * 64 + b"\n\x00\x00\n"])
 def test_plot_of_a_binary_csv(capsys, tmp_path, content):
     binary = tmp_path / "b.csv"
     binary.write_bytes(content)
@@ -519,3 +531,72 @@ def test_counts_beyond_their_work_limit_or_grammar_are_refused(capsys, argv, fra
         cli.build_parser().parse_args(argv)
     err = capsys.readouterr().err
     assert exc.value.code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, err
+
+
+# ------------------------------------------------------------------------- names and sizes
+
+
+@pytest.mark.parametrize("value, item, shown", [("2,x", 2, "'x'"), ("x,2", 1, "'x'"),
+                                                ("2,3,abc", 3, "'abc'"), ("2x0", 2, "'0'")])
+def test_team_actions_name_the_bad_item_as_written(capsys, tmp_path, value, item, shown):
+    """``--team-actions 2,x`` named its bad item ``''`` (the x was read as a separator)."""
+    for argv in (["game", "make", "random", "--states", "2", "--adversary-actions", "2", "-o",
+                  str(tmp_path / "g.json")],
+                 ["game", "show", "--family", "random", "--states", "2", "--adversary-actions", "2"]):
+        err = assert_refused(capsys, *argv, "--team-actions", value, fragment="--team-actions")
+        assert f"item {item} " in err and shown in err, err
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_duplicate_solvers_in_a_sweep_config_are_refused(capsys, tmp_path):
+    for config, key in ((_prop1_config(solvers=["correlated", "correlated"]), "c.json.solvers[1]"),
+                        ({"family": [{"family": "prop1", "m": 2, "n": 3,
+                                      "solvers": ["decentralized", "correlated", "decentralized"]}]},
+                         "c.json.family[0].solvers[2]")):
+        for extra in ((), ("--dry-run",)):
+            err = _sweep_refused(capsys, tmp_path, "c.json", json.dumps(config), *extra, fragment=key)
+            assert "twice" in err
+
+
+# 400 states x 36 joint actions x 8 adversary actions, dense rows: about 4.3 GiB to build, more than
+# the default limit of 4 GiB (teamgames.memory); 100 x 16 x 4 dense rows: about 61 MiB.
+_TOO_LARGE = {"solvers": ["correlated"], "random": [{"states": 400, "team_actions": [6, 6],
+                                                       "adversary_actions": 8, "seeds": 1}]}
+_MID_SIZE = {"solvers": ["correlated"], "random": [{"states": 100, "team_actions": [4, 4],
+                                                      "adversary_actions": 4, "seeds": 1}]}
+
+
+@pytest.mark.parametrize("extra", [(), ("--dry-run",)])
+def test_a_sweep_task_too_large_to_build_is_refused_before_it_starts(capsys, tmp_path, extra):
+    """It passed --dry-run, and the run recorded an error row after starting workers."""
+    err = _sweep_refused(capsys, tmp_path, "c.json", json.dumps(_TOO_LARGE), *extra,
+                         fragment="random:states=400:team=6x6")
+    assert "more than the memory limit of 4.0 GiB" in err and "needs about" in err
+    assert not (tmp_path / "c.csv").exists()
+
+
+def test_sweep_memory_limit_decides_which_games_may_be_built(capsys, tmp_path):
+    cfg = tmp_path / "c.json"
+    cfg.write_text(json.dumps(_MID_SIZE))
+    assert run_main(capsys, "sweep", str(cfg), "--dry-run")[0] == 0
+    err = assert_refused(capsys, "sweep", str(cfg), "--dry-run", "--memory-limit", "10M",
+                         fragment="more than the memory limit of 10.0 MiB")
+    assert "needs about" in err
+    # the limit is not part of the sweep's identity: the same file resumes under another limit
+    from teamgames.sweep import load_sweep_config, sweep_digest
+
+    tasks = load_sweep_config(cfg).tasks
+    limited = [type(t)(t.task_id, t.kind, {**t.params, "memory_limit": 10**9}) for t in tasks]
+    assert sweep_digest(limited) == sweep_digest(tasks)
+
+
+def test_game_import_never_replaces_a_fifo(capsys, tmp_path):
+    """``game import -o`` renamed its temporary file over whatever stood at the output."""
+    pytest.importorskip("pyspiel")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert_refused(capsys, "game", "import", "matching_pennies_3p", "--team", "0,1", "--adversary", "2",
+                   "-o", str(fifo), fragment="not a regular file")
+    import stat
+
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
