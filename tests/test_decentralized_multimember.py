@@ -93,14 +93,10 @@ def test_tightening_on_a_subset_of_vertex_profiles_keeps_every_profile_above_the
     checked = 0
     for _ in range(4):
         Q = rng.uniform(0.0, 1.0, size=(*dims, 3))
-        lows, ups = [], []
-        for m in dims:
-            centre = rng.dirichlet(np.ones(m))
-            lo = np.clip(centre - rng.uniform(0.1, 0.4, m), 0, 1)
-            up = np.clip(centre + rng.uniform(0.1, 0.4, m), 0, 1)
-            assert tighten_simplex(lo, up)
-            lows.append(lo)
-            ups.append(up)
+        centres = [rng.dirichlet(np.ones(m)) for m in dims]
+        lows = [np.clip(c - rng.uniform(0.1, 0.4, c.size), 0, 1) for c in centres]
+        ups = [np.clip(c + rng.uniform(0.1, 0.4, c.size), 0, 1) for c in centres]
+        assert all(tighten_simplex(lo, up) for lo, up in zip(lows, ups, strict=True))
         vr = VertexRelaxation(Q)
         Vs, G = vr.game(lows, ups)
         # profiles of the box: random convex combinations of each member's vertices
