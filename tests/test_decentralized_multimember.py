@@ -131,3 +131,25 @@ def test_kkt_check_of_the_polish():
     assert not primal.is_kkt_point(lopsided)
     before = dec.stage_value(Q, lopsided)
     assert primal.polish(lopsided) > before + 1e-3
+
+
+def test_vertex_game_by_column_generation_matches_the_full_game():
+    """Weak duality: the bound from the generated columns' multipliers is at least the value that
+    the full game's optimal mix guarantees; and once no profile beats them it equals the full
+    game's bound (the same LP optimum)."""
+    from teamgames.decentralized.lp import LPKernel
+
+    rng = np.random.default_rng(8)
+    lp = LPKernel()
+    dims = (4, 4, 4)
+    for _ in range(3):
+        Q = rng.uniform(0.0, 1.0, size=(*dims, 4))
+        vr = VertexRelaxation(Q)
+        centres = [rng.dirichlet(np.ones(m)) for m in dims]
+        Vs, G = vr.game([np.clip(c - 0.2, 0, 1) for c in centres], [np.clip(c + 0.2, 0, 1) for c in centres])
+        assert G.shape[0] > 320
+        mu_f, _, bound_f = vr.solve(lp, G)
+        mu_c, lam_c, bound_c = vr.solve_by_columns(lp, G, np.full(4, 0.25))
+        assert bound_c >= float((mu_f @ G).min())
+        assert abs(bound_c - bound_f) <= 1e-9
+        assert mu_c.shape == (G.shape[0],) and abs(mu_c.sum() - 1.0) <= 1e-9

@@ -34,6 +34,11 @@ from .protocol import NodeBound
 __all__ = ["VertexRelaxation"]
 
 _INF = math.inf
+# stages whose boxes can have more vertex profiles than this solve the vertex game of a box with
+# that many profiles (ranked by the parent's multipliers) and add the violated ones, for at most
+# _GENERATION_ROUNDS rounds: the LPs' time grows with their columns (3 x 4 boxes: up to 1,728)
+_RESTRICTED_COLUMNS = 320
+_GENERATION_ROUNDS = 4
 
 
 class VertexRelaxation:
@@ -232,11 +237,51 @@ class VertexRelaxation:
             quick = self.bound(G, np.asarray(hint, dtype=np.float64))
             if quick <= level:
                 return NodeBound(quick, None, hint)
-        res_v = self.solve(lp, G)
+        if hint is not None and G.shape[0] > _RESTRICTED_COLUMNS and self.size() > _RESTRICTED_COLUMNS:
+            res_v = self.solve_by_columns(lp, G, np.asarray(hint, dtype=np.float64))
+        else:
+            res_v = self.solve(lp, G)
         if res_v is None:
             return None
         mu, lam, bnd = res_v
         return NodeBound(bnd, self.joint(Vs, mu), lam)
+
+    def solve_by_columns(self, lp: LPKernel, G: NDArray[np.float64], lam0: NDArray[np.float64]
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        """The vertex game by column generation: :meth:`solve` on the profiles scoring best against
+        ``lam0`` (the parent's multipliers), then again with the profiles that beat the restricted
+        optimum's multipliers added, until none does (at most ``_GENERATION_ROUNDS`` rounds).
+
+        The bound is :meth:`bound` over *every* profile, so it is sound after any round; when no
+        profile outside the restricted game beats its multipliers, they are optimal for the whole
+        game too (the restricted optimum satisfies the whole game's optimality conditions).
+        """
+        K = G.shape[0]
+        cols = np.sort(np.argpartition(-(G @ np.clip(lam0, 0.0, None)), _RESTRICTED_COLUMNS)[:_RESTRICTED_COLUMNS])
+        res = None
+        for _ in range(_GENERATION_ROUNDS):
+            res = self.solve(lp, G[cols])
+            if res is None:
+                return self.solve(lp, G)
+            mu_c, lam, _ = res
+            score = G @ (lam / max(float(lam.sum()), 1e-300))
+            inside = float(score[cols].max())
+            outside = np.setdiff1d(np.flatnonzero(score > inside + 1e-13), cols)
+            if outside.size == 0:
+                break
+            if cols.size + outside.size >= K:
+                return self.solve(lp, G)
+            keep = outside[np.argsort(-score[outside])[:_RESTRICTED_COLUMNS]]
+            cols = np.union1d(cols, keep)
+        assert res is not None
+        mu_c, lam, _ = res
+        mu = np.zeros(K)
+        mu[cols] = mu_c
+        bound = self.bound(G, lam)
+        if not math.isfinite(bound):
+            lp.failures += 1
+            return None
+        return mu, lam, bound
 
     def tighten(self, lp: LPKernel, lows: Sequence[NDArray[np.float64]],
                 ups: Sequence[NDArray[np.float64]], level: float) -> Tightened:
