@@ -180,8 +180,9 @@ def _promising_columns(vertex: VertexRelaxation, lp: LPKernel, G: NDArray[np.flo
     """The vertex profiles the tightening LPs keep on a large box: the ``_LP_COLUMNS`` best against
     the box's own adversary multipliers, and the support of its vertex game's optimum (which
     keeps the restricted LPs feasible).  None when that game's sound bound is at most ``level``
-    (no profile of the box beats it).  Every profile when the vertex game was not solved."""
-    res = vertex.solve(lp, G)
+    (no profile of the box beats it).  Every profile when the vertex game was not solved.  The game
+    is solved by column generation from uniform multipliers (:meth:`VertexRelaxation.solve_by_columns`)."""
+    res = vertex.solve_by_columns(lp, G, np.full(G.shape[1], 1.0 / G.shape[1]))
     if res is None:
         return np.arange(G.shape[0])
     mu, lam, bound = res
