@@ -163,6 +163,10 @@ def scip_stage(Q: np.ndarray, *, abs_gap: float, time_limit: float, feastol: flo
 
 def bench_stages(sizes: list[StageSize], kinds: list[str], seeds: list[int], scip_limit: float,
                  max_nodes: int | None) -> list[dict[str, Any]]:
+    # the solver imports SciPy's optimizer on its first SLSQP polish; importing it here keeps that
+    # one-off cost (~0.4 s) out of whichever stage happens to be solved first
+    import scipy.optimize  # noqa: F401
+
     rows = []
     for size, kind, seed in itertools.product(sizes, kinds, seeds):
         Q = stage_payoffs(size, kind, seed)
