@@ -153,3 +153,24 @@ def test_vertex_game_by_column_generation_matches_the_full_game():
         assert bound_c >= float((mu_f @ G).min())
         assert abs(bound_c - bound_f) <= 1e-9
         assert mu_c.shape == (G.shape[0],) and abs(mu_c.sum() - 1.0) <= 1e-9
+
+
+def test_column_generation_stopped_early_is_still_sound(monkeypatch):
+    """With one generation round (columns still violated), the mix lives on the solved columns and
+    the bound, from multipliers over every profile, is still at least the game's value."""
+    import teamgames.decentralized.relaxations.vertex as vertex_module
+    from teamgames.decentralized.lp import LPKernel
+
+    monkeypatch.setattr(vertex_module, "_GENERATION_ROUNDS", 1)
+    rng = np.random.default_rng(9)
+    lp = LPKernel()
+    dims = (4, 4, 4)
+    Q = rng.uniform(0.0, 1.0, size=(*dims, 4))
+    vr = VertexRelaxation(Q)
+    centres = [rng.dirichlet(np.ones(m)) for m in dims]
+    Vs, G = vr.game([np.clip(c - 0.2, 0, 1) for c in centres], [np.clip(c + 0.2, 0, 1) for c in centres])
+    mu_f, _, _ = vr.solve(lp, G)
+    for lam0 in np.eye(4):  # poor starting multipliers: one adversary action only
+        mu_c, _, bound_c = vr.solve_by_columns(lp, G, lam0)
+        assert mu_c.shape == (G.shape[0],) and abs(mu_c.sum() - 1.0) <= 1e-9
+        assert bound_c >= float((mu_f @ G).min())

@@ -259,10 +259,12 @@ class VertexRelaxation:
         K = G.shape[0]
         cols = np.sort(np.argpartition(-(G @ np.clip(lam0, 0.0, None)), _RESTRICTED_COLUMNS)[:_RESTRICTED_COLUMNS])
         res = None
+        solved = cols
         for _ in range(_GENERATION_ROUNDS):
             res = self.solve(lp, G[cols])
             if res is None:
                 return self.solve(lp, G)
+            solved = cols  # the profiles of the game just solved (cols may grow below)
             mu_c, lam, _ = res
             score = G @ (lam / max(float(lam.sum()), 1e-300))
             inside = float(score[cols].max())
@@ -276,7 +278,7 @@ class VertexRelaxation:
         assert res is not None
         mu_c, lam, _ = res
         mu = np.zeros(K)
-        mu[cols] = mu_c
+        mu[solved] = mu_c
         bound = self.bound(G, lam)
         if not math.isfinite(bound):
             lp.failures += 1
