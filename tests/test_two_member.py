@@ -139,11 +139,11 @@ def test_constant_stage_is_exact() -> None:
     assert res.exact_lower == Fraction(1, 4) and res.upper == 0.25 and res.status == "optimal"
 
 
-@pytest.mark.parametrize("m", [3, 4])
+@pytest.mark.parametrize("m", [4, 5])
 def test_default_fallback_keeps_the_closed_form_inside_its_interval(m: int) -> None:
     # agreement with a payoff 1 + d on the diagonal: max min_b (1 + d) x(b) y(b) = (1 + d) / m^2 at
-    # uniform play (the argument of the closed form above, scaled); with d = 0.25 the two-member
-    # search does not certify within the default path's node budget, so the general search
+    # uniform play (the argument of the closed form above, scaled); with d = 0.25 and m >= 4 the
+    # two-member search does not certify within the default path's node budget, so the general search
     # finishes from its strategies and the interval must still hold the value
     Q = 1.25 * _agreement(m)
     res = solve_stage_decentralized(Q, tol=TOL)

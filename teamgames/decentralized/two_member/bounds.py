@@ -38,6 +38,7 @@ from ..lp import EPS, LPKernel
 from ..primal import Primal
 from ..relaxations import VertexRelaxation
 from ..tightening import coordinate_ranges, tighten_simplex
+from .local import LocalBound, local_bound
 from .simplices import Region, shrink
 
 __all__ = ["SLACK", "Relaxed", "RegionBounds"]
@@ -87,6 +88,8 @@ class RegionBounds:
         self.kernel = LPKernel()
         self.primal = Primal(Qn)
         self.lps = 0
+        self.local: LocalBound | None = None
+        self.local_closes = 0
 
     @property
     def failures(self) -> int:
@@ -124,6 +127,15 @@ class RegionBounds:
             x, y, val = rx[0], ry[0], v2
         return val, x, y
 
+    def recentre(self, x: NDArray[np.float64]) -> None:
+        """Build the second-order local bound (:mod:`.local`) around ``x`` (None if degenerate)."""
+        res = self._game(np.einsum("a,abc->bc", x, self.Q))
+        self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
+
+    def local_bound(self, region: Region) -> float:
+        """The local bound on ``region`` (``inf`` without one)."""
+        return math.inf if self.local is None else self.local.bound(region.V)
+
     # ---------------------------------------------------------------- relaxation
     def y_vertices(self, lo: NDArray[np.float64], up: NDArray[np.float64]) -> NDArray[np.float64]:
         """Points whose hull contains ``{y in Delta : lo <= y <= up}``: its vertices while at most
@@ -147,10 +159,15 @@ class RegionBounds:
         The candidate ``x`` is the ``x``-marginal ``sum_{j, k} nu_{jk} e_j`` of the LP's solution.
         """
         _, G = self.vertex_game(region)
+        local = math.inf
         if parent_lam is not None:
             quick = self.vertex.bound(G, parent_lam)
             if quick <= level:
                 return Relaxed(quick, parent_lam, None)
+            local = self.local_bound(region)
+            if local <= level:
+                self.local_closes += 1
+                return Relaxed(local, parent_lam, None)
         res = self._game(G)
         if res is None:
             if parent_lam is None:
@@ -159,17 +176,20 @@ class RegionBounds:
             return Relaxed(self.vertex.bound(G, parent_lam), parent_lam, None)
         mu, lam = res
         x = np.clip(mu.reshape(self.m1, -1).sum(axis=1) @ region.V, 0.0, None)
-        b = self.vertex.bound(G, lam)
+        b = min(self.vertex.bound(G, lam), local)
         if parent_lam is not None:
             b = min(b, self.vertex.bound(G, parent_lam))
         return Relaxed(b, lam, x / x.sum())
 
     # ---------------------------------------------------------------- tightening
-    def obbt(self, region: Region, level: float) -> Region | None:
+    def obbt(self, region: Region, level: float, prune: float = -math.inf) -> Region | None:
         """Optimality-based tightening: the region itself when nothing moved, a smaller one, or None
-        when no point of it scores ``>= level`` (see the module docstring)."""
+        when no point of it scores ``>= level`` (see the module docstring).  The rounds stop early
+        once the local bound (:mod:`.local`) of the region is at most ``prune``."""
         cur = region
         for _ in range(_OBBT_ROUNDS):
+            if cur is not region and self.local_bound(cur) <= prune:
+                break
             W, G = self.vertex_game(cur)
             # the vertex game's polytope has the product structure (region vertex j) x (w_k):
             # member 0's "vertices" are the barycentric unit vectors, member 1's the w_k

@@ -65,6 +65,7 @@ class RegionSearch:
         self.nodes = 0
         self.root_bound = math.inf
         self._counter = itertools.count()
+        self._centre_value = -math.inf
 
     @property
     def best(self) -> list[NDArray[np.float64]]:
@@ -84,6 +85,13 @@ class RegionSearch:
         val, x, y = self.p.local_search(x, _LOCAL_ROUNDS)
         if val > before + self.target:
             self.primal.polish([x, y], max_iter=_POLISH_ITER)
+        self._recentre()
+
+    def _recentre(self) -> None:
+        """Move the local bound to the incumbent when the incumbent has improved."""
+        if self.primal.best is not None and self.best_value > self._centre_value:
+            self._centre_value = self.best_value
+            self.p.recentre(np.asarray(self.best[0], dtype=np.float64))
 
     def start(self, starts: Sequence[NDArray[np.float64]] = ()) -> None:
         """Local searches from ``starts``, uniform play and the pure actions; the root region."""
@@ -94,6 +102,7 @@ class RegionSearch:
         if self.heap and self.heap[0][2] - self.best_value > self.target:
             # the best responses did not close the root: polish the best point found
             self.primal.polish(self.best, max_iter=_POLISH_ITER)
+        self._recentre()
 
     def push(self, region: Region, parent_lam: NDArray[np.float64] | None, parent_bound: float) -> None:
         """Tighten, relax and queue (or close) one region."""
@@ -142,10 +151,20 @@ class RegionSearch:
             if bound <= self.prune_level():
                 self.pruned_max = max(self.pruned_max, bound)
                 continue
-            tight = self.p.obbt(region, self.best_value)
+            local = self.p.local_bound(region)   # the incumbent may have moved since the push
+            if local <= self.prune_level():
+                self.p.local_closes += 1
+                self.pruned_max = max(self.pruned_max, local)
+                continue
+            tight = self.p.obbt(region, self.best_value, self.prune_level())
             if tight is not region:
                 self.pruned_max = max(self.pruned_max, self.best_value + SLACK)
             if tight is None:
+                continue
+            local = self.p.local_bound(tight)
+            if local <= self.prune_level():
+                self.p.local_closes += 1
+                self.pruned_max = max(self.pruned_max, local)
                 continue
             halves = split_at(tight.E, self.best[0]) or bisect(tight.E)
             if halves is None:   # a single point: its bound is the exact LP's

@@ -1,0 +1,209 @@
+"""A second-order upper bound near the incumbent: the adversary's mix as a quadratic function of ``x``.
+
+For every ``x`` and every ``lambda`` in the simplex over the adversary's actions, weak duality of the
+inner matrix game gives
+
+.. math::
+
+    f(x) = \\max_{y \\in \\Delta} \\min_b x^{\\top} Q_b\\, y
+    \\;\\le\\; \\max_{a_2} \\sum_b \\lambda_b\\, (x^{\\top} Q_b)_{a_2},
+
+with equality when ``lambda`` is the adversary's optimal mix at ``x``.  The vertex-game bound of
+:mod:`.bounds` uses one ``lambda`` for a whole region, so near a mixed optimum its error is of the
+order of the region's size times the ``y``-box's, while ``f`` falls away from the optimum only
+quadratically: boxes around the optimum close only when they are tiny (the cluster effect of Du &
+Kearfott 1994).  Here ``lambda`` follows ``x``.  At the incumbent ``x*`` the optimal mix lies on a
+basis: the support ``S`` of the best response ``y`` and the support ``T`` of ``lambda``,
+``|S| = |T|``, with ``sum_{b in T} lambda_b (x^T Q_b)_{a_2} = w`` for ``a_2 in S`` and
+``sum lambda = 1``, a linear system ``M(x) z = e`` whose matrix is affine in ``x``.  Its solution's
+second-order Taylor polynomial in ``delta = x - x*`` (derivatives by implicit differentiation,
+``z_i = -M^{-1} M_i z`` and ``z_ik = -M^{-1} (M_i z_k + M_k z_i)``),
+
+.. math::
+
+    \\tilde\\lambda(x) = \\lambda^* + L\\,\\delta + \\tfrac12 K[\\delta, \\delta],
+
+is a valid multiplier wherever it is nonnegative (divided by its sum, which is 1 up to rounding).
+Then ``p_{a_2}(x) = sum_b lambda~_b(x) (x^T Q_b)_{a_2}`` is the cubic
+``c_0 + c_1 . delta + delta^T C_2 delta + C_3[delta, delta, delta]``, and on a region whose points
+are within ``rho`` of ``x*`` (2-norm; the farthest point is a vertex)
+
+.. math::
+
+    p_{a_2}(x) \\le c_0 + \\max_{v \\in \\operatorname{vert}} c_1 . (v - x^*)
+    + \\max\\big(0,\\; \\mu \\rho^2 + \\kappa \\rho^3\\big),
+
+``mu`` the largest eigenvalue of ``C_2`` on the tangent space ``sum delta = 0`` and
+``kappa = 1/2 sum_b ||K_b||_F |Q_b[:, a_2]|_2`` (so ``|C_3[delta, delta, delta]| <= kappa |delta|^3``).
+At a nondegenerate interior optimum ``c_1`` vanishes on the tangent space, ``mu < 0`` (``C_2`` is
+then half the Hessian of ``f``), and every region within ``-mu / kappa`` of ``x*`` is bounded by
+``f(x*)`` plus rounding, whatever its size: one test closes the cluster.  Elsewhere the bound is
+merely weaker than the vertex game's, and the search keeps the smaller of the two.
+
+Soundness.  The polynomial is defined by the float coefficients actually stored, so only the
+rounding of what is computed from them needs a margin: the coefficients ``c_0, c_1, C_2``
+(sums of at most ``2 m_1 + B`` products), the vertex offsets, the eigenvalue (backward stable, with
+an orthonormal tangent basis computed to ``O(eps)``), the sum of ``lambda~``, and the offset
+``1 - sum x*`` of the centre from the simplex's plane.  Every margin below is a generous multiple
+of the standard error bounds (Higham 2002, sections 3.1 and 3.5); payoffs are normalized to
+``[0, 1]``.
+
+References
+----------
+.. [DK94] K. Du and R. B. Kearfott, "The cluster problem in multivariate global optimization",
+   Journal of Global Optimization 5 (1994) 253-265.
+.. [Hig02] N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM (2002).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..lp import EPS
+
+__all__ = ["LocalBound", "local_bound"]
+
+# supports are read from the LP solution with this threshold
+_SUPPORT = 1e-9
+# the basis matrix must be at least this well conditioned (else no local bound)
+_MAX_CONDITION = 1e8
+
+
+@dataclass(frozen=True, eq=False)
+class LocalBound:
+    """The cubic bounds ``p_{a_2}`` around ``centre`` (one row of coefficients per ``a_2``).
+
+    Attributes
+    ----------
+    centre
+        ``x*``.
+    lam, L, K
+        ``lambda*`` (length ``B``), ``L`` (``B x m_1``), ``K`` (``B x m_1 x m_1``); zero off ``T``.
+    c0, c1
+        ``c_0`` per ``a_2`` and ``c_1`` (``m_2 x m_1``).
+    mu, kappa
+        Rounding-safe ``mu`` and ``kappa`` per ``a_2``.
+    margin
+        Rounding margin of ``c_0 + c_1 . delta + delta^T C_2 delta`` for ``|delta|_1 <= 3`` and of
+        the vertex offsets.
+    offset, c2norm
+        A bound on ``|n|_2`` for the normal part ``n`` of ``delta`` (the centre's distance from the
+        plane ``sum x = 1``), and the largest ``||C_2||_F``: ``delta^T C_2 delta`` exceeds
+        ``mu |delta|^2`` by at most ``(|mu| + ||C_2||) |n|^2 + 2 ||C_2|| |n| rho``.
+    """
+
+    centre: NDArray[np.float64]
+    lam: NDArray[np.float64]
+    L: NDArray[np.float64]
+    K: NDArray[np.float64]
+    c0: NDArray[np.float64]
+    c1: NDArray[np.float64]
+    mu: NDArray[np.float64]
+    kappa: NDArray[np.float64]
+    margin: float
+    offset: float
+    c2norm: float
+
+    def bound(self, V: NDArray[np.float64]) -> float:
+        """A sound upper bound on ``f`` over ``conv(V)`` (vertices as rows), ``inf`` where ``lambda~``
+        may turn negative or the bound does not apply."""
+        D = V - self.centre                                    # (r, m1)
+        m1 = D.shape[1]
+        rho = float(np.sqrt((D * D).sum(axis=1)).max()) * (1 + 4 * m1 * EPS) + 4 * EPS
+        # lambda~ >= 0 on the region: linear part at the vertices, quadratic part by its norm
+        knorm = np.sqrt((self.K * self.K).sum(axis=(1, 2)))
+        low = self.lam + (D @ self.L.T).min(axis=0) - 0.5 * knorm * rho**2 - self.margin
+        support = self.lam > 0
+        if (low[support] <= 0).any():
+            return math.inf
+        # the sum of lambda~ is 1 up to rounding: |s - 1| <= eps_s on the region
+        eps_s = (abs(float(self.lam.sum()) - 1.0) + float(np.abs(self.L.sum(axis=0)).sum()) * rho
+                 + 0.5 * float(np.abs(self.K.sum(axis=0)).sum()) * rho**2 + self.margin)
+        if not eps_s < 0.5:
+            return math.inf
+        lin = (D @ self.c1.T).max(axis=0)                      # (m2,)
+        curv = np.maximum(0.0, self.mu * rho**2 + self.kappa * rho**3)
+        normal = ((float(np.abs(self.mu).max()) + self.c2norm) * self.offset**2
+                  + 2 * self.c2norm * self.offset * rho)
+        upper = float((self.c0 + lin + curv).max()) + self.margin + normal
+        upper = upper / (1.0 - eps_s) if upper >= 0 else upper / (1.0 + eps_s)
+        return upper * (1 + 4 * EPS) + 4 * EPS
+
+
+def _tangent_basis(m: int) -> NDArray[np.float64]:
+    """An orthonormal basis of ``{d : sum d = 0}`` (columns), from a Householder reflection."""
+    u = np.full(m, 1.0 / math.sqrt(m))
+    u[0] -= 1.0
+    H = np.eye(m) - 2.0 * np.outer(u, u) / float(u @ u)
+    return H[:, 1:]
+
+
+def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64],
+                lam: NDArray[np.float64]) -> LocalBound | None:
+    """The local bound around ``x`` on the normalized stage ``Q`` (shape ``(m_1, m_2, B)``).
+
+    ``y`` and ``lam`` are the inner game's solution at ``x`` (the best response and the adversary's
+    mix); only their supports are used.  None when the basis is not square or is ill conditioned
+    (degenerate optima: the search then relies on the vertex game alone).
+    """
+    m1, m2, B = Q.shape
+    S = np.flatnonzero(y > _SUPPORT)
+    T = np.flatnonzero(lam > _SUPPORT)
+    nS, nT = S.size, T.size
+    if nS != nT or nS == 0:
+        return None
+    A = Q[:, S][:, :, T]                                       # (m1, nS, nT): dM/dx_i
+    M = np.zeros((nS + 1, nT + 1))
+    M[:nS, :nT] = np.einsum("i,ist->st", x, A)
+    M[:nS, nT] = -1.0
+    M[nS, :nT] = 1.0
+    if not np.isfinite(M).all() or np.linalg.cond(M) > _MAX_CONDITION:
+        return None
+    e = np.zeros(nT + 1)
+    e[nT] = 1.0
+    z = np.asarray(np.linalg.solve(M, e), dtype=np.float64)
+    if (z[:nT] <= 0).any():
+        return None
+
+    def dM(i: int, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.zeros(nS + 1)
+        out[:nS] = A[i] @ v[:nT]
+        return out
+
+    Z1 = -np.asarray(np.linalg.solve(M, np.stack([dM(i, z) for i in range(m1)], axis=1)), dtype=np.float64)
+    rhs = np.stack([dM(i, Z1[:, k]) + dM(k, Z1[:, i]) for i in range(m1) for k in range(m1)], axis=1)
+    Z2 = -np.linalg.solve(M, rhs).reshape(nT + 1, m1, m1)
+    lam_c = np.zeros(B)
+    lam_c[T] = z[:nT]
+    L = np.zeros((B, m1))
+    L[T] = Z1[:nT]
+    K = np.zeros((B, m1, m1))
+    K[T] = 0.5 * (Z2[:nT] + Z2[:nT].transpose(0, 2, 1))
+    ell0 = np.einsum("a,acb->cb", x, Q)                        # (m2, B): x^T Q_b, per a2
+    c0 = ell0 @ lam_c
+    c1 = np.einsum("acb,b->ca", Q, lam_c) + ell0 @ L           # (m2, m1)
+    P = _tangent_basis(m1)
+    mu = np.empty(m2)
+    kappa = np.empty(m2)
+    c2max = 0.0
+    knorm = np.sqrt((K * K).sum(axis=(1, 2)))
+    for a in range(m2):
+        q = Q[:, a, :]                                         # (m1, B): q_b = q[:, b]
+        C2 = L.T @ q.T                                         # sum_b L_b q_b^T
+        C2 = 0.5 * (C2 + C2.T) + 0.5 * np.einsum("b,bik->ik", ell0[a], K)
+        c2norm = float(np.sqrt((C2 * C2).sum()))
+        c2max = max(c2max, c2norm * (1 + 4 * m1 * EPS))
+        top = float(np.linalg.eigvalsh(P.T @ C2 @ P).max()) if m1 > 1 else 0.0
+        mu[a] = top + 64 * m1 * EPS * c2norm
+        kappa[a] = 0.5 * float(knorm @ np.sqrt((q * q).sum(axis=0))) * (1 + 8 * (m1 + B) * EPS)
+    # coefficient rounding (at most 13 gamma_{2 m1 + B} scale for |delta|_1 <= 3), and the float
+    # vertex offsets and their products with c_1 (a few m1 eps |c_1| each)
+    scale = 1.0 + float(np.abs(lam_c).sum() + np.abs(L).sum() + np.abs(K).sum())
+    margin = 256 * (2 * m1 + B + 4) * EPS * scale + 16 * m1 * EPS * (1.0 + float(np.abs(c1).max()))
+    # the centre's distance to the plane sum x = 1 (points of the simplex are on it exactly)
+    offset = (abs(1.0 - float(x.sum())) + 2 * m1 * EPS) / math.sqrt(m1) * (1 + 4 * EPS)
+    return LocalBound(x.copy(), lam_c, L, K, c0, c1, mu, kappa, margin, offset, c2max)

@@ -1,0 +1,123 @@
+"""The two-member search's second-order local bound, checked against independent facts.
+
+Soundness: the bound of a region is at least the exact inner LP value ``f(x)`` (SciPy's solver,
+independent of the code under test) at every sampled point of the region, for centres at the
+optimum and away from it.  Tightness where the theory says so: at a nondegenerate interior optimum
+the bound of a small region around it is the optimum's value plus rounding.  A closed form: for
+the agreement stage ``f(x) = 1 / sum_b 1 / x(b)`` (the best response equalizes ``x(b) y(b)``), so
+its maximum over the simplex is ``1 / m^2`` at uniform play.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from teamgames.decentralized import solve_stage_decentralized
+from teamgames.decentralized.two_member import solve_stage_two_member
+from teamgames.decentralized.two_member.local import local_bound
+
+TOL = 1e-7
+
+
+def _inner(Q: np.ndarray, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """``f(x) = max_y min_b x^T Q_b y`` by SciPy's HiGHS: ``(value, y, lambda)``."""
+    m1, m2, B = Q.shape
+    R = np.einsum("a,abc->bc", x, Q)
+    res = linprog(np.r_[np.zeros(m2), -1.0], A_ub=np.c_[-R.T, np.ones(B)], b_ub=np.zeros(B),
+                  A_eq=np.r_[np.ones(m2), 0.0].reshape(1, -1), b_eq=[1.0],
+                  bounds=[(0, None)] * m2 + [(None, None)], method="highs")
+    assert res.status == 0
+    return -float(res.fun), res.x[:m2], np.abs(res.ineqlin.marginals)
+
+
+def _agreement_noise(m: int, seed: int) -> np.ndarray:
+    Q = np.random.default_rng(seed).uniform(0.0, 0.1, size=(m, m, m))
+    for b in range(m):
+        Q[b, b, b] += 1.0
+    return Q / Q.max()
+
+
+def _simplex_around(centre: np.ndarray, radius: float, gen: np.random.Generator) -> np.ndarray:
+    """A random simplex of points of ``Delta`` within about ``radius`` of ``centre`` (rows)."""
+    m = centre.size
+    V = centre + radius * gen.uniform(-1.0, 1.0, size=(m, m))
+    V -= V.mean(axis=1, keepdims=True) - centre.mean()   # back onto sum = 1
+    V = np.clip(V, 0.0, None)
+    return V / V.sum(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("Q", [_agreement_noise(3, 0), _agreement_noise(4, 1),
+                               np.random.default_rng(2).uniform(size=(3, 4, 3)),
+                               np.random.default_rng(3).uniform(size=(3, 5, 4))],
+                         ids=["agreement3", "agreement4", "random343", "random354"])
+@pytest.mark.parametrize("shift", [0.0, 0.03])
+def test_local_bound_is_above_the_lp_value_everywhere_on_the_region(Q: np.ndarray, shift: float) -> None:
+    gen = np.random.default_rng(7)
+    x_opt = np.asarray(solve_stage_two_member(Q, tol=TOL).strategies[0], dtype=float)
+    if Q.shape[0] > Q.shape[1]:   # the solver searches over the member with fewer actions
+        pytest.skip("centre taken from the first member only")
+    centre = np.clip(x_opt + shift * gen.uniform(-1, 1, x_opt.size), 1e-3, None)
+    centre /= centre.sum()
+    _, y, lam = _inner(Q, centre)
+    cert = local_bound(Q, centre, y, lam)
+    if cert is None:
+        pytest.skip("degenerate basis at this centre: no local bound is built")
+    checked = 0
+    for radius in (1e-3, 1e-2, 0.05, 0.2):
+        V = _simplex_around(centre, radius, gen)
+        bound = cert.bound(V)
+        if not np.isfinite(bound):
+            continue
+        points = np.vstack([V, gen.dirichlet(np.ones(V.shape[0]), size=30) @ V])
+        for x in points:
+            assert _inner(Q, x)[0] <= bound + 1e-12
+            checked += 1
+    assert checked > 0
+
+
+def test_local_bound_is_tight_at_an_interior_optimum() -> None:
+    # agreement plus noise, 2 x 3: the optimum is interior and nondegenerate, so near it the
+    # adversary's mix follows x to second order and the bound is the optimum's value plus rounding
+    Q = _agreement_noise(3, 0)
+    x = np.asarray(solve_stage_two_member(Q, tol=1e-9).strategies[0], dtype=float)
+    fx, y, lam = _inner(Q, x)
+    assert (x > 0.1).all()
+    cert = local_bound(Q, x, y, lam)
+    assert cert is not None
+    V = _simplex_around(x, 0.02, np.random.default_rng(1))
+    assert fx - 1e-12 <= cert.bound(V) <= fx + 1e-8
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_agreement_harmonic_closed_form(m: int) -> None:
+    # f(x) = 1 / sum_b 1/x(b) for the agreement stage; its maximum 1/m^2 is at uniform play, and the
+    # local bound around uniform play of any region it certifies is at least f on that region
+    Q = np.zeros((m, m, m))
+    for b in range(m):
+        Q[b, b, b] = 1.0
+    gen = np.random.default_rng(m)
+    x = gen.dirichlet(np.ones(m))
+    assert _inner(Q, x)[0] == pytest.approx(1.0 / float((1.0 / x).sum()), abs=1e-9)
+    u = np.full(m, 1.0 / m)
+    _, y, lam = _inner(Q, u)
+    cert = local_bound(Q, u, y, lam)
+    assert cert is not None
+    V = _simplex_around(u, 0.05, gen)
+    hv = max(1.0 / float((1.0 / v).sum()) for v in gen.dirichlet(np.ones(m), size=50) @ V)
+    assert hv <= cert.bound(V) + 1e-12
+    assert cert.bound(V) <= 1.0 / m**2 + 1e-9
+    res = solve_stage_two_member(Q, tol=TOL)
+    assert res.lower <= 1.0 / m**2 <= res.upper and res.upper - res.lower <= TOL
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_agreement_noise_agrees_with_the_general_search(seed: int) -> None:
+    # two algorithms (the search over one simplex with the local bound, and the general branch and
+    # bound over both members' boxes) must certify overlapping intervals
+    Q = _agreement_noise(3, 10 + seed)
+    a = solve_stage_two_member(Q, tol=TOL)
+    b = solve_stage_decentralized(Q, tol=TOL, method="general")
+    assert a.status == "optimal" and b.status == "optimal"
+    assert a.lower <= b.upper + 1e-12 and b.lower <= a.upper + 1e-12
