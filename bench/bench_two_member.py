@@ -3,6 +3,7 @@
 Run from the repository root::
 
     python bench/bench_two_member.py              # 3 seeds per case, 15 s cap per solve
+    python bench/bench_two_member.py --docs       # the same, and rewrite its docs section
     python bench/bench_two_member.py --quick      # one seed, 2x3 and 2x4 only, no JSON
 
 Stage problems ``max_{x, y} min_b sum x(a_1) y(a_2) Q(a_1, a_2, b)`` of two members with ``m``
@@ -17,8 +18,11 @@ of ``bench/bench_decentralized.py``, whose code is imported), all at the same ab
 ``1e-7`` and each under the same wall-clock cap, so that the whole run stays short on a shared
 machine.  Results go to ``bench/results/bench_two_member.json``; medians and ratios are printed.
 A ratio against a solve stopped by its cap is a bound, marked ``>=`` (the other solver was
-slower than the cap) or ``<=``.  Wall and CPU seconds are both recorded: on a shared machine the
-CPU seconds of a solve (single-threaded HiGHS) move far less with the load than its wall time.
+slower than the cap) or ``<=``.  Wall and CPU seconds are both recorded (SCIP runs in this
+process, single-threaded, so its CPU seconds are measured the same way): on a shared machine the
+CPU seconds of a solve move far less with the load than its wall time, and the floors are judged
+on them.  With ``--docs`` the section "Two-member stages: the portfolio" of
+``docs/benchmarks.md`` is rewritten from the JSON just written (:func:`docs_section`).
 """
 
 from __future__ import annotations
@@ -43,6 +47,8 @@ from teamgames.decentralized import solve_stage_decentralized  # noqa: E402
 from teamgames.decentralized.two_member import solve_stage_two_member  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results" / "bench_two_member.json"
+DOCS = ROOT / "docs" / "benchmarks.md"
+DOCS_HEADING = "## Two-member stages: the portfolio"
 SIZES = (3, 4, 6, 8)
 KINDS = ("random", "agreement+noise")
 TOL = 1e-7
@@ -66,7 +72,8 @@ def run_ours(Q: np.ndarray, cap: float) -> dict[str, Any]:
     r = solve_stage_two_member(Q, tol=TOL, time_limit=cap)
     return {"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
             "status": r.status, "lower": r.lower,
-            "upper": r.upper, "nodes": r.nodes, "lps": r.info["lps"]}
+            "upper": r.upper, "nodes": r.nodes, "lps": r.info["lps"],
+            "local_closes": r.info.get("local_closes", 0)}
 
 
 def run_general(Q: np.ndarray, cap: float, method: str = "general") -> dict[str, Any]:
@@ -81,8 +88,10 @@ def run_general(Q: np.ndarray, cap: float, method: str = "general") -> dict[str,
 def run_scip(Q: np.ndarray, cap: float) -> dict[str, Any]:
     from bench_decentralized import scip_stage
 
+    c0 = time.process_time()
     out = scip_stage(Q, abs_gap=TOL, time_limit=cap)
-    return {"seconds": out["seconds"], "status": out["status"], "lower": out["exact_lower"],
+    return {"seconds": out["seconds"], "cpu_seconds": time.process_time() - c0,
+            "status": out["status"], "lower": out["exact_lower"],
             "upper": out["dual_bound"], "certified_gap": out["certified_gap"]}
 
 
@@ -107,6 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--cap", type=float, default=15.0, help="seconds per solve, every solver")
     ap.add_argument("--no-scip", action="store_true", help="skip SCIP even if installed")
+    ap.add_argument("--sizes", type=int, nargs="+", default=None, help="action counts (default 3 4 6 8)")
+    ap.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
+    ap.add_argument("--docs", action="store_true",
+                    help=f"rewrite the section {DOCS_HEADING!r} of docs/benchmarks.md from the JSON")
     args = ap.parse_args(argv)
     try:
         import pyscipopt
@@ -115,13 +128,14 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         scip_version, use_scip = "not installed", False
     seeds = [0] if args.quick else list(range(args.seeds))
-    sizes = (3, 4) if args.quick else SIZES
+    sizes = tuple(args.sizes) if args.sizes else ((3, 4) if args.quick else SIZES)
+    kinds = tuple(args.kinds)
     load_before = os.getloadavg()
     cpu0 = time.process_time()
     rows: list[dict[str, Any]] = []
     for warm in ("two-member", "general"):  # imports and HiGHS start-up outside the timings
         solve_stage_decentralized(stage("random", 3, 99), tol=TOL, method=warm)
-    for kind in KINDS:
+    for kind in kinds:
         for m in sizes:
             for seed in seeds:
                 Q = stage(kind, m, seed)
@@ -142,44 +156,10 @@ def main(argv: list[str] | None = None) -> int:
                       f"{g['upper'] - g['lower']:.1e}); default {f['seconds']:.3f}s {f['status']} "
                       f"({f['method']})"
                       + (f"; SCIP {s['seconds']:.2f}s {s['status']}" if s else ""), flush=True)
-    summary = []
+    summary = [summarize([r for r in rows if r["kind"] == kind and r["actions"] == m], use_scip)
+               for kind in kinds for m in sizes]
     print()
-    print("| stage | ours median s (nodes) | general median s (nodes) | general/ours | default "
-          "median s | general/default | general/default CPU | SCIP median s | SCIP/ours |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for kind in KINDS:
-        for m in sizes:
-            sel = [r for r in rows if r["kind"] == kind and r["actions"] == m]
-            ours = [r["ours"] for r in sel]
-            gen = [r["general"] for r in sel]
-            dflt = [r["portfolio"] for r in sel]
-            line = {"kind": kind, "actions": m,
-                    "ours_median_seconds": statistics.median(o["seconds"] for o in ours),
-                    "ours_median_nodes": statistics.median(o["nodes"] for o in ours),
-                    "ours_statuses": [o["status"] for o in ours],
-                    "general_median_seconds": statistics.median(o["seconds"] for o in gen),
-                    "general_median_nodes": statistics.median(o["nodes"] for o in gen),
-                    "general_statuses": [o["status"] for o in gen],
-                    "general_over_ours": _ratio(gen, ours, ("optimal",)),
-                    "default_median_seconds": statistics.median(o["seconds"] for o in dflt),
-                    "default_statuses": [o["status"] for o in dflt],
-                    "general_over_default": _ratio(gen, dflt, ("optimal",)),
-                    "general_median_cpu_seconds": statistics.median(o["cpu_seconds"] for o in gen),
-                    "default_median_cpu_seconds": statistics.median(o["cpu_seconds"] for o in dflt),
-                    "general_over_default_cpu": _ratio(gen, dflt, ("optimal",), "cpu_seconds")}
-            scip_cells = ("-", "-")
-            if use_scip:
-                sc = [r["scip"] for r in sel]
-                line["scip_median_seconds"] = statistics.median(o["seconds"] for o in sc)
-                line["scip_statuses"] = [o["status"] for o in sc]
-                line["scip_over_ours"] = _ratio(sc, ours, SCIP_DONE)
-                scip_cells = (f"{line['scip_median_seconds']:.3f}", line["scip_over_ours"])
-            summary.append(line)
-            print(f"| {kind} 2x{m} | {line['ours_median_seconds']:.3f} ({line['ours_median_nodes']:.0f}) "
-                  f"| {line['general_median_seconds']:.3f} ({line['general_median_nodes']:.0f}) "
-                  f"| {line['general_over_ours']} | {line['default_median_seconds']:.3f} "
-                  f"| {line['general_over_default']} | {line['general_over_default_cpu']} "
-                  f"| {scip_cells[0]} | {scip_cells[1]} |")
+    print(_table(summary))
     meta = {"cpus": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "numpy": np.__version__, "scip": scip_version,
             "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
@@ -192,7 +172,122 @@ def main(argv: list[str] | None = None) -> int:
         RESULTS.parent.mkdir(parents=True, exist_ok=True)
         RESULTS.write_text(json.dumps({"meta": meta, "summary": summary, "rows": rows}, indent=2,
                                       default=str) + "\n")
+        if args.docs:
+            write_docs(json.loads(RESULTS.read_text()))
+            print(f"rewrote the section {DOCS_HEADING!r} of {DOCS.relative_to(ROOT)}")
     return 0
+
+
+def summarize(sel: list[dict[str, Any]], use_scip: bool) -> dict[str, Any]:
+    """Medians (wall and CPU seconds, nodes) and ratios of one stage kind and size."""
+    med = statistics.median
+    line: dict[str, Any] = {"kind": sel[0]["kind"], "actions": sel[0]["actions"]}
+    for name in ("ours", "general", "portfolio") + (("scip",) if use_scip else ()):
+        runs = [r[name] for r in sel]
+        key = "default" if name == "portfolio" else name
+        line[f"{key}_median_seconds"] = med(o["seconds"] for o in runs)
+        line[f"{key}_median_cpu_seconds"] = med(o["cpu_seconds"] for o in runs)
+        line[f"{key}_statuses"] = [o["status"] for o in runs]
+        if "nodes" in runs[0]:
+            line[f"{key}_median_nodes"] = med(o["nodes"] for o in runs)
+    ours, gen, dflt = ([r[k] for r in sel] for k in ("ours", "general", "portfolio"))
+    line["general_over_ours"] = _ratio(gen, ours, ("optimal",))
+    line["general_over_default"] = _ratio(gen, dflt, ("optimal",))
+    line["general_over_default_cpu"] = _ratio(gen, dflt, ("optimal",), "cpu_seconds")
+    if use_scip:
+        sc = [r["scip"] for r in sel]
+        line["scip_over_ours"] = _ratio(sc, ours, SCIP_DONE)
+        line["scip_over_default"] = _ratio(sc, dflt, SCIP_DONE)
+        line["scip_over_default_cpu"] = _ratio(sc, dflt, SCIP_DONE, "cpu_seconds")
+        line["scip_over_ours_cpu"] = _ratio(sc, ours, SCIP_DONE, "cpu_seconds")
+    return line
+
+
+def _cell(line: dict[str, Any], key: str) -> str:
+    if f"{key}_median_cpu_seconds" not in line:
+        return "-"
+    capped = any(st not in ("optimal",) + (SCIP_DONE if key == "scip" else ())
+                 for st in line[f"{key}_statuses"])
+    return f"{line[f'{key}_median_cpu_seconds']:.3f}" + (" (capped)" if capped else "")
+
+
+def _table(summary: list[dict[str, Any]]) -> str:
+    """The markdown table of the summary: median CPU seconds and the ratios on them."""
+    out = ["| stage | two-member CPU s (nodes) | general CPU s | default CPU s | general / default "
+           "| SCIP CPU s | SCIP / default | SCIP / two-member |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for ln in summary:
+        out.append(f"| {ln['kind']} 2x{ln['actions']} | {_cell(ln, 'ours')} ({ln['ours_median_nodes']:.0f}) "
+                   f"| {_cell(ln, 'general')} | {_cell(ln, 'default')} | {ln['general_over_default_cpu']} "
+                   f"| {_cell(ln, 'scip')} | {ln.get('scip_over_default_cpu', '-')} "
+                   f"| {ln.get('scip_over_ours_cpu', '-')} |")
+    return "\n".join(out)
+
+
+def _floors(summary: list[dict[str, Any]]) -> str:
+    """The issue's floors for two-member stages, each judged on the medians of CPU seconds."""
+    by = {(ln["kind"], ln["actions"]): ln for ln in summary}
+    words = []
+    for m in (3, 4, 6):
+        ln = by.get(("random", m))
+        if ln is None or "scip_over_default_cpu" not in ln:
+            continue
+        ratio = ln["scip_over_default_cpu"]
+        value = float(ratio.lstrip(">=<?").split("x")[0])
+        met = value >= 20 and not ratio.startswith(("<=", "?"))
+        words.append(f"random 2x{m} {ratio} ({'met' if met else 'MISSED'})")
+    line1 = "Two-member random stages at least 20x SCIP (default solver, CPU seconds): " + "; ".join(words) + "."
+    words = []
+    for m in (3, 4, 6, 8):
+        ln = by.get(("agreement+noise", m))
+        if ln is None:
+            continue
+        ok = all(st == "optimal" for st in ln["default_statuses"])
+        cert = f"certified, median {ln['default_median_cpu_seconds']:.2f} CPU s" if ok else (
+            f"not certified by the default solver in the cap ({', '.join(ln['default_statuses'])})")
+        words.append(f"2x{m} {cert}")
+    ln8 = by.get(("agreement+noise", 8))
+    met8 = ln8 is not None and all(st == "optimal" for st in ln8["default_statuses"]) and \
+        ln8["default_median_cpu_seconds"] <= 10
+    line2 = ("Agreement plus noise, 2x8 certified within 10 s: " + ("met" if met8 else "MISSED")
+             + "; " + "; ".join(words) + ".")
+    return line1 + "\n\n" + line2
+
+
+def docs_section(data: dict[str, Any]) -> str:
+    """The docs section "Two-member stages: the portfolio", from the benchmark's JSON."""
+    meta, summary = data["meta"], data["summary"]
+    overlap = ("Every interval overlaps the other solvers' intervals." if all(
+        r["intervals_overlap"] for r in data["rows"]) else "Some intervals do NOT overlap (see the JSON).")
+    load = f"load average {meta['load_average_before'][0]:.1f} before and {meta['load_average_after'][0]:.1f} after"
+    return f"""{DOCS_HEADING}
+
+Produced by `{meta['command'].strip()}` (JSON: `bench/results/bench_two_member.json`, {meta['date']}, \
+{meta['cpu_seconds']:.0f} CPU seconds in all): {len({r['seed'] for r in data['rows']})} seeds per size, members \
+with the same number of actions as the adversary, tol {meta['tol']:g} absolute, a {meta['cap_seconds']:g} s cap \
+per solve for every solver, {meta['scip']}, {load} on {meta['cpus']} CPUs. Medians of CPU seconds (every \
+solver runs single-threaded in the benchmark's process; wall seconds are in the JSON). "two-member" is \
+`method="two-member"` (the search over one member's simplex with the local bound of \
+`teamgames.decentralized.two_member.local`), "general" is `method="general"`, "default" is `method="auto"` \
+(the two-member search under a 4-node budget on stages of at most 6 actions per member, then the general \
+search from its strategies).
+
+{_table(summary)}
+
+"(capped)": at least one seed reached the cap (the median then includes it); SCIP stopping at its gap \
+limit counts as certified. {overlap}
+
+{_floors(summary)}
+"""
+
+
+def write_docs(data: dict[str, Any]) -> None:
+    """Replace the section of ``docs/benchmarks.md`` (up to the next ``## `` heading) by :func:`docs_section`."""
+    text = DOCS.read_text()
+    start = text.index(DOCS_HEADING)
+    nxt = text.find("\n## ", start + len(DOCS_HEADING))
+    end = len(text) if nxt < 0 else nxt + 1
+    DOCS.write_text(text[:start] + docs_section(data) + ("\n" + text[end:] if nxt >= 0 else ""))
 
 
 if __name__ == "__main__":

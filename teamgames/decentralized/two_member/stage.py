@@ -94,7 +94,8 @@ def solve_stage_two_member(
     -------
     StageSolution
         ``lower`` (= ``value``) is the exact value ``exact_lower`` of ``exact_strategies``, rounded
-        down; ``upper`` is sound; ``info["lps"]`` counts the LPs solved.
+        down; ``upper`` is sound; ``info["lps"]`` counts the LPs solved, ``info["local_closes"]``
+        the regions closed by the local bound (:mod:`.local`).
 
     Raises
     ------
@@ -142,7 +143,7 @@ def solve_stage_two_member(
         search.target *= 0.25   # rounding to rationals or back to payoff units ate the slack
     if status == Status.OPTIMAL and upper - lower > tol:
         status = Status.NODE_LIMIT
-    info = {"lps": bounds.lps, "lp_failures": bounds.failures,
+    info = {"lps": bounds.lps, "lp_failures": bounds.failures, "local_closes": bounds.local_closes,
             "root_bound": _to_payoff(search.root_bound, qmin, qrange_exact)}
     return _result(xs, exact, upper, status, search.nodes, swap, t0, info)
 
