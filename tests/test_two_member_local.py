@@ -52,21 +52,27 @@ def _simplex_around(centre: np.ndarray, radius: float, gen: np.random.Generator)
                                np.random.default_rng(2).uniform(size=(3, 4, 3)),
                                np.random.default_rng(3).uniform(size=(3, 5, 4))],
                          ids=["agreement3", "agreement4", "random343", "random354"])
-@pytest.mark.parametrize("shift", [0.0, 0.03])
-def test_local_bound_is_above_the_lp_value_everywhere_on_the_region(Q: np.ndarray, shift: float) -> None:
+@pytest.mark.parametrize("shift,face", [(0.0, False), (0.03, False), (0.0, True), (0.03, True)])
+def test_local_bound_is_above_the_lp_value_everywhere_on_the_region(Q: np.ndarray, shift: float,
+                                                                    face: bool) -> None:
+    # centres at the optimum, next to it, and (face=True) on a face of the simplex: the smallest
+    # coordinate set to zero, so that the face refinement of the bound is exercised
     gen = np.random.default_rng(7)
     x_opt = np.asarray(solve_stage_two_member(Q, tol=TOL).strategies[0], dtype=float)
-    if Q.shape[0] > Q.shape[1]:   # the solver searches over the member with fewer actions
-        pytest.skip("centre taken from the first member only")
     centre = np.clip(x_opt + shift * gen.uniform(-1, 1, x_opt.size), 1e-3, None)
+    if face:
+        centre[np.argmin(centre)] = 0.0
     centre /= centre.sum()
     _, y, lam = _inner(Q, centre)
     cert = local_bound(Q, centre, y, lam)
     if cert is None:
         pytest.skip("degenerate basis at this centre: no local bound is built")
+    assert (cert.face is not None) == face
     checked = 0
     for radius in (1e-3, 1e-2, 0.05, 0.2):
         V = _simplex_around(centre, radius, gen)
+        V[0] = centre   # half the regions have the centre as a vertex, as after a split at it
+        V = V if radius < 0.04 else _simplex_around(centre, radius, gen)
         bound = cert.bound(V)
         if not np.isfinite(bound):
             continue

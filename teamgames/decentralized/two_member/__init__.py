@@ -23,6 +23,9 @@ Parts:
 * :mod:`.bounds` -- a region's certified bound (the vertex game of
   :mod:`teamgames.decentralized.relaxations.vertex`, certified by the adversary's multipliers),
   optimality- and feasibility-based tightening, exact best responses.
+* :mod:`.local` -- a second-order bound around the incumbent (the adversary's mix followed as a
+  quadratic function of ``x``), which closes the cluster of regions around a nondegenerate mixed
+  optimum in one test; the search keeps the smaller of it and the vertex game's bound.
 * :mod:`.search` -- the best-bound search (:class:`~.search.RegionSearch`).
 * :mod:`.stage` -- :func:`solve_stage_two_member`: scaling to ``[0, 1]``, the exact lower bound
   (the returned rational strategies evaluated exactly on the caller's payoffs), statuses from

@@ -71,6 +71,8 @@ __all__ = ["LocalBound", "local_bound"]
 _SUPPORT = 1e-9
 # the basis matrix must be at least this well conditioned (else no local bound)
 _MAX_CONDITION = 1e8
+# coordinates of the centre at most this are treated as on a face (their mass enters zeta)
+_FACE = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +109,7 @@ class LocalBound:
     margin: float
     offset: float
     c2norm: float
+    face: _Face | None = None
 
     def bound(self, V: NDArray[np.float64]) -> float:
         """A sound upper bound on ``f`` over ``conv(V)`` (vertices as rows), ``inf`` where ``lambda~``
@@ -129,9 +132,82 @@ class LocalBound:
         curv = np.maximum(0.0, self.mu * rho**2 + self.kappa * rho**3)
         normal = ((float(np.abs(self.mu).max()) + self.c2norm) * self.offset**2
                   + 2 * self.c2norm * self.offset * rho)
-        upper = float((self.c0 + lin + curv).max()) + self.margin + normal
+        per_a2 = self.c0 + lin + curv + normal
+        if self.face is not None:
+            per_a2 = np.minimum(per_a2, self.face.bound(V, rho, self.c0, self.kappa, self.c2norm))
+        upper = float(per_a2.max()) + self.margin
         upper = upper / (1.0 - eps_s) if upper >= 0 else upper / (1.0 + eps_s)
         return upper * (1 + 4 * EPS) + 4 * EPS
+
+
+@dataclass(frozen=True, eq=False)
+class _Face:
+    """The bound's refinement when ``x*`` lies on a face: ``N`` the coordinates (nearly) zero at
+    ``x*``, ``F = {delta : delta_N = 0, sum delta = 0}``.
+
+    With ``sigma = sum_{i in N} x_i`` (linear: its largest value on a region is at a vertex),
+    ``delta = delta_F + delta_perp`` with ``delta_F in F`` and ``|delta_perp| <= tau = 2 sigma + zeta'``
+    (``zeta' = 2 sum_N x*_i + |1 - sum x*|``), ``c_1 . delta_perp <= -gamma sigma + err`` with
+    ``gamma = min_{i in N} (mean_S c_1 - c_1(i))`` (positive under strict complementarity: ``f``
+    falls at first order off the face), ``c_1 . delta_F <= |P_F c_1| |delta_F|`` and
+    ``delta_F^T C_2 delta_F <= mu_F |delta_F|^2``.  The cubic term is at most
+    ``kappa rho (2 |delta_F|^2 + 2 tau^2)``; with ``a = -(mu_F + 2 kappa rho) > 0`` the terms in
+    ``|delta_F|`` are at most ``||C_2||^2 tau^2 / a``, so the bound is convex in ``sigma`` and its
+    largest value on ``[0, sigma_R]`` is at an end.
+    """
+
+    N: NDArray[np.bool_]
+    zeta: float
+    cbar: NDArray[np.float64]
+    gamma: NDArray[np.float64]
+    gF: NDArray[np.float64]
+    muF: NDArray[np.float64]
+    c1inf: NDArray[np.float64]
+
+    def bound(self, V: NDArray[np.float64], rho: float, c0: NDArray[np.float64],
+              kappa: NDArray[np.float64], c2: float) -> NDArray[np.float64]:
+        """Per ``a_2``: the bound on ``p_{a_2}`` over ``conv(V)`` (before the shared margins)."""
+        m1 = V.shape[1]
+        sig_r = float(V[:, self.N].sum(axis=1).max()) * (1 + 2 * m1 * EPS) + 2 * m1 * EPS
+        tau_r = 2 * sig_r + self.zeta
+        a = -(self.muF + 2 * kappa * rho)
+        t_f = rho + tau_r                                      # |delta_F| <= rho + tau
+        with np.errstate(divide="ignore", invalid="ignore"):
+            beta = np.where(a > 0, c2 * c2 / np.where(a > 0, a, 1.0), 0.0) + c2 + 2 * kappa * rho
+        lin_f = np.where(a > 0, 0.0, -a * t_f * t_f)           # a <= 0: mu_F t^2 + cubic share
+        cross = np.where(a > 0, 0.0, 2 * c2 * t_f)             # ... and the cross term, per tau
+
+        def h(sig: float) -> NDArray[np.float64]:
+            tau = 2 * sig + self.zeta
+            return -self.gamma * sig + beta * tau * tau + cross * tau
+
+        base = c0 + self.gF * t_f + self.c1inf * self.zeta + np.abs(self.cbar) * self.zeta + lin_f
+        out: NDArray[np.float64] = base + np.maximum(h(0.0), h(sig_r))
+        return out
+
+
+def _face(x: NDArray[np.float64], c1: NDArray[np.float64], C2s: list[NDArray[np.float64]],
+          offset: float) -> _Face | None:
+    """The face data of :class:`_Face` at ``x`` (None when ``x`` is interior or ``|S| = 0``)."""
+    m1 = x.size
+    N = x <= _FACE
+    S = np.flatnonzero(~N)
+    if not N.any() or S.size == 0:
+        return None
+    m2 = c1.shape[0]
+    PF = np.zeros((m1, S.size - 1))
+    if S.size > 1:
+        PF[S] = _tangent_basis(S.size)
+    cbar = c1[:, S].mean(axis=1)
+    gamma = (cbar[:, None] - c1[:, N]).min(axis=1) - 4 * m1 * EPS * (1 + np.abs(c1).max(axis=1))
+    gF = np.sqrt(((c1 @ PF) ** 2).sum(axis=1)) * (1 + 4 * m1 * EPS) + 4 * m1 * EPS * np.abs(c1).max(axis=1)
+    muF = np.full(m2, -np.inf)
+    if S.size > 1:
+        for a in range(m2):
+            c2norm = float(np.sqrt((C2s[a] * C2s[a]).sum()))
+            muF[a] = float(np.linalg.eigvalsh(PF.T @ C2s[a] @ PF).max()) + 64 * m1 * EPS * c2norm
+    zeta = (2 * float(x[N].sum()) + offset * math.sqrt(m1)) * (1 + 4 * m1 * EPS) + 4 * m1 * EPS
+    return _Face(N, zeta, cbar, gamma, gF, muF, np.abs(c1).max(axis=1) * (1 + 4 * EPS))
 
 
 def _tangent_basis(m: int) -> NDArray[np.float64]:
@@ -190,11 +266,13 @@ def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
     mu = np.empty(m2)
     kappa = np.empty(m2)
     c2max = 0.0
+    C2s = []
     knorm = np.sqrt((K * K).sum(axis=(1, 2)))
     for a in range(m2):
         q = Q[:, a, :]                                         # (m1, B): q_b = q[:, b]
         C2 = L.T @ q.T                                         # sum_b L_b q_b^T
         C2 = 0.5 * (C2 + C2.T) + 0.5 * np.einsum("b,bik->ik", ell0[a], K)
+        C2s.append(C2)
         c2norm = float(np.sqrt((C2 * C2).sum()))
         c2max = max(c2max, c2norm * (1 + 4 * m1 * EPS))
         top = float(np.linalg.eigvalsh(P.T @ C2 @ P).max()) if m1 > 1 else 0.0
@@ -206,4 +284,5 @@ def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
     margin = 256 * (2 * m1 + B + 4) * EPS * scale + 16 * m1 * EPS * (1.0 + float(np.abs(c1).max()))
     # the centre's distance to the plane sum x = 1 (points of the simplex are on it exactly)
     offset = (abs(1.0 - float(x.sum())) + 2 * m1 * EPS) / math.sqrt(m1) * (1 + 4 * EPS)
-    return LocalBound(x.copy(), lam_c, L, K, c0, c1, mu, kappa, margin, offset, c2max)
+    return LocalBound(x.copy(), lam_c, L, K, c0, c1, mu, kappa, margin, offset, c2max,
+                      _face(x, c1, C2s, offset))
