@@ -89,6 +89,7 @@ class RegionBounds:
         self.primal = Primal(Qn)
         self.lps = 0
         self.local: LocalBound | None = None
+        self._centre: NDArray[np.float64] | None = None
         self.local_closes = 0
 
     @property
@@ -128,12 +129,17 @@ class RegionBounds:
         return val, x, y
 
     def recentre(self, x: NDArray[np.float64]) -> None:
-        """Build the second-order local bound (:mod:`.local`) around ``x`` (None if degenerate)."""
-        res = self._game(np.einsum("a,abc->bc", x, self.Q))
-        self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
+        """Move the second-order local bound (:mod:`.local`) to ``x``; it is built when first used
+        (a solve closed at the root never needs it)."""
+        self._centre = x.copy()
+        self.local = None
 
     def local_bound(self, region: Region) -> float:
-        """The local bound on ``region`` (``inf`` without one)."""
+        """The local bound on ``region`` (``inf`` without one, e.g. at a degenerate centre)."""
+        if self._centre is not None:
+            x, self._centre = self._centre, None
+            res = self._game(np.einsum("a,abc->bc", x, self.Q))
+            self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
         return math.inf if self.local is None else self.local.bound(region.V)
 
     # ---------------------------------------------------------------- relaxation

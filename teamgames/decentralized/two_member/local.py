@@ -34,7 +34,9 @@ are within ``rho`` of ``x*`` (2-norm; the farthest point is a vertex)
     + \\max\\big(0,\\; \\mu \\rho^2 + \\kappa \\rho^3\\big),
 
 ``mu`` the largest eigenvalue of ``C_2`` on the tangent space ``sum delta = 0`` and
-``kappa = 1/2 sum_b ||K_b||_F |Q_b[:, a_2]|_2`` (so ``|C_3[delta, delta, delta]| <= kappa |delta|^3``).
+``kappa`` the Frobenius norm of the cubic form's tensor ``1/2 sum_b K_b (x) Q_b[:, a_2]`` restricted to
+the tangent space (so ``|C_3[delta, delta, delta]| <= kappa |delta|^3``; the sum is formed before
+the norm is taken, so the cancellations of ``sum_b K_b = 0`` are kept).
 At a nondegenerate interior optimum ``c_1`` vanishes on the tangent space, ``mu < 0`` (``C_2`` is
 then half the Hessian of ``f``), and every region within ``-mu / kappa`` of ``x*`` is bounded by
 ``f(x*)`` plus rounding, whatever its size: one test closes the cluster.  Elsewhere the bound is
@@ -69,7 +71,8 @@ __all__ = ["LocalBound", "local_bound"]
 
 # supports are read from the LP solution with this threshold
 _SUPPORT = 1e-9
-# the basis matrix must be at least this well conditioned (else no local bound)
+# the basis is refused as ill conditioned when the solution of its system exceeds this (its
+# entries, a mix and a value in [0, 1], are O(1) on a well-conditioned basis)
 _MAX_CONDITION = 1e8
 # coordinates of the centre at most this are treated as on a face (their mass enters zeta)
 _FACE = 1e-9
@@ -210,6 +213,23 @@ def _face(x: NDArray[np.float64], c1: NDArray[np.float64], C2s: list[NDArray[np.
     return _Face(N, zeta, cbar, gamma, gF, muF, np.abs(c1).max(axis=1) * (1 + 4 * EPS))
 
 
+def _cubic_norm(K: NDArray[np.float64], q: NDArray[np.float64], P: NDArray[np.float64]
+                ) -> tuple[float, float]:
+    """A rounding-safe bound on ``|1/2 sum_b (d^T K_b d)(q_b . d)| / |d|^3`` for ``sum d = 0``.
+
+    The tensor ``T = 1/2 sum_b K_b (x) q_b`` is projected on the tangent basis ``P`` (orthonormal up
+    to ``O(eps)``, covered by the ``m^2 eps`` terms); its Frobenius norm bounds its cubic form on
+    unit tangent vectors.  Returns ``(kappa, ||T||_F)``: the caller covers the offset ``n`` of
+    ``delta`` from the plane with the absolute margin ``16 ||T||_F |n|`` (``|delta| <= 2``).
+    """
+    T = 0.5 * np.einsum("bij,kb->ijk", K, q)
+    Tp = np.einsum("ijk,ia,jc,kd->acd", T, P, P, P)
+    full = float(np.sqrt((T * T).sum()))
+    m = K.shape[1]
+    kappa = float(np.sqrt((Tp * Tp).sum())) * (1 + 16 * m**2 * EPS) + 64 * m**2 * EPS * full
+    return kappa, full * (1 + 4 * m**3 * EPS)
+
+
 def _tangent_basis(m: int) -> NDArray[np.float64]:
     """An orthonormal basis of ``{d : sum d = 0}`` (columns), from a Householder reflection."""
     u = np.full(m, 1.0 / math.sqrt(m))
@@ -237,12 +257,14 @@ def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
     M[:nS, :nT] = np.einsum("i,ist->st", x, A)
     M[:nS, nT] = -1.0
     M[nS, :nT] = 1.0
-    if not np.isfinite(M).all() or np.linalg.cond(M) > _MAX_CONDITION:
-        return None
     e = np.zeros(nT + 1)
     e[nT] = 1.0
-    z = np.asarray(np.linalg.solve(M, e), dtype=np.float64)
-    if (z[:nT] <= 0).any():
+    try:
+        z = np.asarray(np.linalg.solve(M, e), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return None
+    # an ill-conditioned basis shows in the size of the solution (its entries are O(1) otherwise)
+    if not np.isfinite(z).all() or float(np.abs(z).max()) > _MAX_CONDITION or (z[:nT] <= 0).any():
         return None
 
     def dM(i: int, v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -266,8 +288,8 @@ def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
     mu = np.empty(m2)
     kappa = np.empty(m2)
     c2max = 0.0
+    t3max = 0.0
     C2s = []
-    knorm = np.sqrt((K * K).sum(axis=(1, 2)))
     for a in range(m2):
         q = Q[:, a, :]                                         # (m1, B): q_b = q[:, b]
         C2 = L.T @ q.T                                         # sum_b L_b q_b^T
@@ -277,12 +299,14 @@ def local_bound(Q: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
         c2max = max(c2max, c2norm * (1 + 4 * m1 * EPS))
         top = float(np.linalg.eigvalsh(P.T @ C2 @ P).max()) if m1 > 1 else 0.0
         mu[a] = top + 64 * m1 * EPS * c2norm
-        kappa[a] = 0.5 * float(knorm @ np.sqrt((q * q).sum(axis=0))) * (1 + 8 * (m1 + B) * EPS)
+        kappa[a], tfull = _cubic_norm(K, q, P)
+        t3max = max(t3max, tfull)
     # coefficient rounding (at most 13 gamma_{2 m1 + B} scale for |delta|_1 <= 3), and the float
     # vertex offsets and their products with c_1 (a few m1 eps |c_1| each)
     scale = 1.0 + float(np.abs(lam_c).sum() + np.abs(L).sum() + np.abs(K).sum())
     margin = 256 * (2 * m1 + B + 4) * EPS * scale + 16 * m1 * EPS * (1.0 + float(np.abs(c1).max()))
     # the centre's distance to the plane sum x = 1 (points of the simplex are on it exactly)
     offset = (abs(1.0 - float(x.sum())) + 2 * m1 * EPS) / math.sqrt(m1) * (1 + 4 * EPS)
+    margin += 16 * t3max * (offset + EPS)   # the cubic term's share of the offset from the plane
     return LocalBound(x.copy(), lam_c, L, K, c0, c1, mu, kappa, margin, offset, c2max,
                       _face(x, c1, C2s, offset))
