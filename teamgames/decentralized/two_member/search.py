@@ -32,8 +32,9 @@ from .simplices import Region, bisect, root_region, split_at
 
 __all__ = ["RegionSearch"]
 
-# alternating best-response rounds of the primal heuristic at each region, and from each start
-# (uniform and pure play: one round, the root relaxation's candidate follows at once)
+# alternating best-response rounds of the primal heuristic at each region, and from the starts:
+# one round from uniform play, none from pure play (the best response alone); the root
+# relaxation's candidate follows at once
 _LOCAL_ROUNDS = 3
 _START_ROUNDS = 1
 # SLSQP iterations of one polish
@@ -98,8 +99,10 @@ class RegionSearch:
     def start(self, starts: Sequence[NDArray[np.float64]] = ()) -> None:
         """Local searches from ``starts``, uniform play and the pure actions; the root region."""
         p = self.p
-        for x in [*starts, np.full(p.m1, 1.0 / p.m1), *np.eye(p.m1)]:
+        for x in [*starts, np.full(p.m1, 1.0 / p.m1)]:
             p.local_search(np.asarray(x, dtype=np.float64), _START_ROUNDS)
+        for x in np.eye(p.m1):
+            p.local_search(x, 0)
         self.push(root_region(p.m1, p.m2), None, math.inf)
         if self.heap and self.heap[0][2] - self.best_value > self.target:
             # the best responses did not close the root: polish the best point found
