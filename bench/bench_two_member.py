@@ -188,6 +188,7 @@ def summarize(sel: list[dict[str, Any]], use_scip: bool) -> dict[str, Any]:
         line[f"{key}_median_seconds"] = med(o["seconds"] for o in runs)
         line[f"{key}_median_cpu_seconds"] = med(o["cpu_seconds"] for o in runs)
         line[f"{key}_statuses"] = [o["status"] for o in runs]
+        line[f"{key}_median_gap"] = med(o["upper"] - o["lower"] for o in runs)
         if "nodes" in runs[0]:
             line[f"{key}_median_nodes"] = med(o["nodes"] for o in runs)
     ours, gen, dflt = ([r[k] for r in sel] for k in ("ours", "general", "portfolio"))
@@ -243,14 +244,22 @@ def _floors(summary: list[dict[str, Any]]) -> str:
         if ln is None:
             continue
         ok = all(st == "optimal" for st in ln["default_statuses"])
+        gaps = ", ".join(f"{k} {ln[f'{k}_median_gap']:.1e}" for k in ("default", "ours", "scip")
+                         if f"{k}_median_gap" in ln)
         cert = f"certified, median {ln['default_median_cpu_seconds']:.2f} CPU s" if ok else (
-            f"not certified by the default solver in the cap ({', '.join(ln['default_statuses'])})")
+            f"not certified by the default solver in the cap ({', '.join(ln['default_statuses'])}; "
+            f"median gap at the cap: {gaps})")
         words.append(f"2x{m} {cert}")
     ln8 = by.get(("agreement+noise", 8))
     met8 = ln8 is not None and all(st == "optimal" for st in ln8["default_statuses"]) and \
         ln8["default_median_cpu_seconds"] <= 10
     line2 = ("Agreement plus noise, 2x8 certified within 10 s: " + ("met" if met8 else "MISSED")
-             + "; " + "; ".join(words) + ".")
+             + "; " + "; ".join(words) + ". The two-member search's local bound (the adversary's "
+             "mix followed to second order around the incumbent) closes the cluster of regions "
+             "around a nondegenerate mixed optimum, which certifies 2x3 at the root; where a gap "
+             "stays open at the cap it is of order 1e-3 .. 1e-2, far above a cluster's: the "
+             "relaxations (vertex game, McCormick) stay loose over much of the simplex at these "
+             "sizes, for SCIP's as well.")
     return line1 + "\n\n" + line2
 
 

@@ -33,8 +33,8 @@ from .simplices import Region, bisect, root_region, split_at
 __all__ = ["RegionSearch"]
 
 # alternating best-response rounds of the primal heuristic at each region, and from the starts:
-# one round from uniform play, none from pure play (the best response alone); the root
-# relaxation's candidate follows at once
+# one round from uniform play, none from pure play (the best response alone) but the full rounds
+# from the best pure action; the root relaxation's candidate follows at once
 _LOCAL_ROUNDS = 3
 _START_ROUNDS = 1
 # SLSQP iterations of one polish
@@ -101,8 +101,8 @@ class RegionSearch:
         p = self.p
         for x in [*starts, np.full(p.m1, 1.0 / p.m1)]:
             p.local_search(np.asarray(x, dtype=np.float64), _START_ROUNDS)
-        for x in np.eye(p.m1):
-            p.local_search(x, 0)
+        pure = [p.local_search(x, 0)[0] for x in np.eye(p.m1)]
+        p.local_search(np.eye(p.m1)[int(np.argmax(pure))], _LOCAL_ROUNDS)   # from the best of them
         self.push(root_region(p.m1, p.m2), None, math.inf)
         if self.heap and self.heap[0][2] - self.best_value > self.target:
             # the best responses did not close the root: polish the best point found
