@@ -149,13 +149,16 @@ def solve_stage_jobs(jobs: Sequence[StageJob]) -> list[StageAnswer]:
 class ImproveJob:
     """One stage of an uncertified sweep: improve ``incumbent`` on ``stage`` (shape ``(m_1, .., m_T, B)``).
 
-    ``mix`` asks for the adversary's stage mix at the improved strategies as well (Newton points).
+    ``mix`` asks for the adversary's stage mix at the improved strategies as well (Newton points);
+    ``exact`` for strategies with small denominators, chosen by their exact value (rational games,
+    whose policies are evaluated in rationals), else the floats' own binary values.
     """
 
     stage: NDArray[np.float64]
     incumbent: tuple[NDArray[np.float64], ...]
     tol: float
     mix: bool
+    exact: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,7 +176,7 @@ def improve_stage_jobs(jobs: Sequence[ImproveJob]) -> list[ImproveAnswer]:
     out = []
     with threadpool_limits(limits=1, user_api="blas"):
         for job in jobs:
-            xs = improve_stage(job.stage, list(job.incumbent), job.tol)
+            xs = improve_stage(job.stage, list(job.incumbent), job.tol, exact=job.exact)
             y = adversary_mix(job.stage, [np.array([float(p) for p in x]) for x in xs]) if job.mix else None
             out.append(ImproveAnswer(xs, y))
     return out

@@ -29,9 +29,10 @@ from ..game import TeamGame
 from ..numerics import float_down
 from ..policy import ProductPolicy, uniform_product_policy
 from ..results import SolveParameters, SolveResult, Status
+from .improve import adversary_mixes, batch_improvable, improve_batch
 from .lp import EPS
 from .parallel import ImproveJob, StagePool, Workers, improve_stage_jobs
-from .primal import ExactStrategies, adversary_mix
+from .primal import ExactStrategies, binary_distribution, exact_strategies
 from .stage import DEFAULT_MAX_NODES
 from .store import OutOfTime, StageCache, StageStore
 
@@ -82,6 +83,8 @@ class _Run:
     newton_point: bool = False
     newton_rejected: int = 0
     certify: bool = False
+    final: bool = False
+    improve_since: int = 0
     iterations: int = 0
     status: Status = Status.ITERATION_LIMIT
     improve_sweeps: int = 0
@@ -119,41 +122,67 @@ class _PolicyIteration:
         game, run = self.game, self.run
         V = run.point
         Q = game.q_values(V)
-        qerr = _q_rounding_error(game, V)
-        spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
-        repeat_tol = self.stage_target / max(spread, 1e-300)
-        margs = [np.array(m, dtype=np.float64) for m in run.current.policy.marginals]
+        margs = [np.asarray(m, dtype=np.float64) for m in run.current.policy.marginals]
         U = np.empty(game.n_states)
-        ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
-        new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in game.team_actions]
-        incs = [[m[s] for m in margs] for s in range(game.n_states)]
-        stages = [Q[s].reshape(*game.team_actions, -1) for s in range(game.n_states)]
-        strategies: list[ExactStrategies]
-        if run.certify:  # one batch: the stages are independent at a fixed point V
-            solved = self.cache.solve_all(list(Q), tol=run.stage_tol, incumbents=incs,
-                                          deadline=self.deadline, repeat_tol=repeat_tol,
-                                          max_nodes=self.max_nodes)
-            strategies = [out.strategies for out in solved]
-            for s, out in enumerate(solved):
-                run.stage_status[str(out.status)] = run.stage_status.get(str(out.status), 0) + 1
-                U[s] = out.upper + qerr[s]
-            if self.accelerate:
-                for s, xs in enumerate(strategies):
-                    ys[s] = adversary_mix(stages[s], [np.array([float(p) for p in x]) for x in xs])
+        Qt = Q.reshape(game.n_states, *game.team_actions, -1)
+        if run.certify:
+            strategies = self._certified(Q, V, margs, U)
+            ys = adversary_mixes(Qt, [np.array([[float(p) for p in xs[i]] for xs in strategies])
+                                      for i in range(len(game.team_actions))])
+        elif batch_improvable(game.team_actions):
+            strategies, ys = self._improved_batch(Qt, margs)
         else:
-            improved = self.pool.run(improve_stage_jobs, [
-                ImproveJob(stages[s], tuple(np.asarray(x, dtype=np.float64) for x in incs[s]),
-                           self.stage_target, self.accelerate) for s in range(game.n_states)])
-            strategies = [a.strategies for a in improved]
-            for s, a in enumerate(improved):
-                if a.mix is not None:
-                    ys[s] = a.mix
+            strategies, ys = self._improved(Qt, margs)
+        new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in game.team_actions]
         for s, xs in enumerate(strategies):
             if self.progress is not None:
                 self.progress(s + 1, game.n_states, f"sweep {run.iterations}")
             for i, x in enumerate(xs):
                 new_x[i].append(x)
         return new_x, U, ys
+
+    def _certified(self, Q: NDArray[np.float64], V: NDArray[np.float64], margs: list[NDArray[np.float64]],
+                   U: NDArray[np.float64]) -> list[ExactStrategies]:
+        """Every stage solved globally (one batch: they are independent at a fixed ``V``); fills ``U``."""
+        game, run = self.game, self.run
+        qerr = _q_rounding_error(game, V)
+        spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
+        repeat_tol = self.stage_target / max(spread, 1e-300)
+        incs = [[m[s] for m in margs] for s in range(game.n_states)]
+        ex = run.current.policy.exact_marginals
+        current = None if ex is None else [tuple(tuple(m[s]) for m in ex) for s in range(game.n_states)]
+        solved = self.cache.solve_all(list(Q), tol=run.stage_tol, incumbents=incs,
+                                      deadline=self.deadline, repeat_tol=repeat_tol,
+                                      max_nodes=self.max_nodes, current=current)
+        for s, out in enumerate(solved):
+            run.stage_status[str(out.status)] = run.stage_status.get(str(out.status), 0) + 1
+            U[s] = out.upper + qerr[s]
+        return [out.strategies for out in solved]
+
+    def _improved_batch(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
+                        ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
+        """The uncertified step of every state at once (:func:`.improve.improve_batch`)."""
+        res = improve_batch(Qt, margs, mixes=self.accelerate)
+        S = Qt.shape[0]
+        if self.use_exact:  # small denominators (exact evaluation of binary fractions is slow)
+            strategies = [exact_strategies(Qt[s], [x[s] for x in res.strategies], 10**6, self.stage_target)[0]
+                          for s in range(S)]
+        else:
+            strategies = [tuple(binary_distribution(x[s]) for x in res.strategies) for s in range(S)]
+        return strategies, res.mixes
+
+    def _improved(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
+                  ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
+        """The uncertified step, stage by stage (:func:`.primal.improve_stage`, on the pool)."""
+        game = self.game
+        ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
+        improved = self.pool.run(improve_stage_jobs, [
+            ImproveJob(Qt[s], tuple(m[s] for m in margs), self.stage_target, self.accelerate, self.use_exact)
+            for s in range(game.n_states)])
+        for s, a in enumerate(improved):
+            if a.mix is not None:
+                ys[s] = a.mix
+        return [a.strategies for a in improved], ys
 
     def _certify_bound(self, U: NDArray[np.float64]) -> None:
         """``V* <= U + gamma delta / (1 - gamma)`` with ``delta = max_s (U - V)^+`` at the sweep's
@@ -173,12 +202,13 @@ class _PolicyIteration:
         run.iterations += 1
         if not run.certify and (run.iterations == max_iter or
                                 time.perf_counter() - self.t0 > 0.5 * (self.deadline - self.t0)):
-            run.certify = True  # leave a certified sweep for the end
+            run.certify = run.final = True  # leave a certified sweep for the end
             run.stage_tol = self.stage_target
         if run.certify:
             run.certify_sweeps += 1
         else:
             run.improve_sweeps += 1
+            run.improve_since += 1
         try:
             new_x, U, ys = self._sweep()
         except OutOfTime:
@@ -207,6 +237,9 @@ class _PolicyIteration:
             # tighten the stages as the policy settles: once an improvement step gains little,
             # the remaining gap is the stages' own, and the next sweep solves them to the target
             run.stage_tol = max(self.stage_target, min(run.stage_tol, 0.1 * improvement * (1.0 - game.discount)))
+            if not run.final and run.improve_since > 1:
+                run.certify = False
+            run.improve_since = 0
         elif improvement <= 0.1 * self.eps:
             # local improvement has stalled: certify at the target (and improve globally)
             run.certify = True
@@ -406,7 +439,8 @@ def solve_decentralized(
     up = float(game.initial @ values_upper)
     up = up + 4 * EPS * max(1.0, abs(up)) * S
     info: dict[str, Any] = {
-        "stage_solves": cache.solves, "stage_cache_hits": cache.hits, "nodes": cache.nodes,
+        "stage_solves": cache.solves, "stage_cache_hits": cache.hits, "stage_moved": cache.moved,
+        "nodes": cache.nodes,
         "stage_status": run.stage_status, "sweeps": {"improve": run.improve_sweeps,
                                                      "certify": run.certify_sweeps},
         "tol_abs": eps, "newton_rejected": run.newton_rejected, "trace": run.trace,

@@ -28,7 +28,7 @@ from scipy.optimize import minimize  # SLSQP polish of the incumbent (imported o
 from ..exact import rationalize_distribution
 from .payoff import exact_value, payoff_vector
 
-__all__ = ["Primal", "ExactStrategies", "exact_strategies", "improve_stage", "adversary_mix"]
+__all__ = ["Primal", "ExactStrategies", "exact_strategies", "binary_distribution", "improve_stage", "adversary_mix"]
 
 #: Exact strategies, one tuple of Fractions (summing to one) per member.
 ExactStrategies = tuple[tuple[Fraction, ...], ...]
@@ -181,15 +181,7 @@ def exact_strategies(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]],
     """
     small = tuple(tuple(rationalize_distribution(x, max_denominator=max_denominator)) for x in xs)
     v_small = exact_value(Qt, small)
-    fine = []
-    for x in xs:
-        q = [Fraction(float(v)) if v > 0 else Fraction(0) for v in np.asarray(x, dtype=np.float64)]
-        total = sum(q, Fraction(0))
-        k = max(range(len(q)), key=lambda t: q[t])
-        q[k] += 1 - total
-        if q[k] < 0:
-            q = [v / total for v in q]
-        fine.append(tuple(q))
+    fine = [binary_distribution(x) for x in xs]
     fine_t = tuple(fine)
     v_fine = exact_value(Qt, fine_t)
     if v_fine - v_small > Fraction(0.01 * tol):
@@ -197,20 +189,39 @@ def exact_strategies(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]],
     return small, v_small
 
 
-def improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]], tol: float
-                  ) -> ExactStrategies:
-    """Exact strategies at least as good as ``incumbent`` on ``Qt`` (alternating best responses).
+def binary_distribution(x: NDArray[np.float64]) -> tuple[Fraction, ...]:
+    """The float distribution ``x`` as exact binary fractions, its largest entry fixed so they sum to one."""
+    q = [Fraction(float(v)) if v > 0 else Fraction(0) for v in np.asarray(x, dtype=np.float64)]
+    total = sum(q, Fraction(0))
+    k = max(range(len(q)), key=lambda t: q[t])
+    q[k] += 1 - total
+    if q[k] < 0:
+        q = [v / total for v in q]
+    return tuple(q)
+
+
+def improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]], tol: float, *,
+                  exact: bool = True) -> ExactStrategies:
+    """Exact strategies at least as good as ``incumbent`` on ``Qt`` (best responses, SLSQP polish).
 
     The policy-improvement step of an uncertified sweep: starting at the current policy's
-    strategies, the value never decreases, which is all policy iteration needs.
+    strategies, the value never decreases, which is all policy iteration needs.  Alternating best
+    responses stall where no single member gains; the polish then follows the ridge where several
+    adversary actions tie (:meth:`Primal.polish`), so the step is a local maximum, not a stall.
+    ``exact`` rounds to small denominators unless that costs a visible part of ``tol`` (exact
+    evaluation of policies with binary-fraction probabilities is slow on rational games); without
+    it the floats' own binary values are kept, with no exact evaluation (float games).
     """
     primal = Primal(Qt)
     primal.local_search([np.asarray(x, dtype=np.float64) for x in incumbent], rounds=10)
+    if primal.best is not None:
+        primal.polish(primal.best)
+        primal.local_search(primal.best, rounds=3)
     best = primal.best if primal.best is not None else list(incumbent)
-    # small denominators unless they cost a visible part of the tolerance (exact evaluation of
-    # policies with binary-fraction probabilities is slow on rational games)
-    xs, _ = exact_strategies(Qt, best, 10**6, tol)
-    return xs
+    if exact:
+        xs, _ = exact_strategies(Qt, best, 10**6, tol)
+        return xs
+    return tuple(binary_distribution(x) for x in best)
 
 
 def adversary_mix(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:

@@ -1,4 +1,5 @@
-"""Stage certificates reused up to an affine change of payoffs, in a store that a solve owns or receives.
+"""Stage certificates reused up to an affine change of payoffs or a small move, in a store that a
+solve owns or receives.
 
 ``val(alpha Q + beta) = alpha val(Q) + beta`` for ``alpha > 0``, so a stage is normalized to
 ``Qn = round((Q - min Q) / (max Q - min Q), 10)`` and its certificate (an upper bound on ``val(Qn)``
@@ -6,6 +7,17 @@ and exact strategies) is kept in a :class:`StageStore`, keyed by the exact bytes
 :class:`StageCache` maps it back: the upper bound adds ``max |Q - (alpha Qn + beta)|`` (``val`` is
 1-Lipschitz in the sup norm) and a rounding margin; the lower bound is always the exact value of the
 strategies on ``Q`` itself.  A reused entry is therefore exactly as sound as a fresh solve.
+
+**Moved stages.**  ``val`` is monotone and commutes with adding a constant, so for any two stages of
+the same shape ``val(Q') <= val(Q + max(Q' - Q)) = val(Q) + max(Q' - Q)``.  The cache keeps, per
+position of the batch (the state, in a stochastic solve), the last stage ``Q`` it certified and
+that certificate's upper bound ``U >= val(Q)``; at the next batch ``U' = U + max(Q' - Q)`` (plus the
+rounding of the float difference and sum) is an upper bound on ``val(Q')``.  When the strategies
+handed in for that position (the current policy's, :meth:`StageCache.solve_all`'s ``current``)
+score within the stage's tolerance of ``U'`` on ``Q'`` itself (exact rational evaluation), the
+pair ``(U', current)`` is the position's certificate and no solve is made: the same interval a
+solve would be asked for, derived from a bound proven earlier.  Late in a stochastic solve the
+point ``V`` of consecutive certified sweeps moves little, and most stages are answered so.
 
 A store is an ordinary object: :func:`~teamgames.decentralized.solve_decentralized` makes a fresh
 one unless it is handed one (e.g. to share stage solves across the discounts of one family).
@@ -29,7 +41,7 @@ from ..numerics import float_down
 from ..results import Status
 from .lp import EPS
 from .parallel import StageJob, StagePool, solve_stage_jobs
-from .payoff import exact_value
+from .payoff import exact_value, payoff_vector
 from .primal import ExactStrategies
 
 __all__ = ["StoreEntry", "StageStore", "StageOutcome", "StageCache", "OutOfTime"]
@@ -119,6 +131,9 @@ class StageCache:
     hits, solves, nodes
         Stages answered by the store (or by a solve of the same batch), stages solved, and their
         branch-and-bound nodes.
+    moved
+        Stages answered by the certificate of the stage last certified at their position, moved
+        (see the module docstring).
     seed
         The integer from which every stage solve's random starts are seeded.
     """
@@ -133,6 +148,9 @@ class StageCache:
         self.solves = 0
         self.nodes = 0
         self.batches = 0
+        self.moved = 0
+        # per batch position: the last stage certified there and its proven upper bound
+        self._last: list[tuple[NDArray[np.float64], float]] = []
 
     def solve(self, Q: NDArray[np.float64], *, tol: float, incumbent: Sequence[NDArray[np.float64]],
               deadline: float, repeat_tol: float, max_nodes: int | None = None) -> StageOutcome:
@@ -142,24 +160,28 @@ class StageCache:
 
     def solve_all(self, Qs: Sequence[NDArray[np.float64]], *, tol: float,
                   incumbents: Sequence[Sequence[NDArray[np.float64]]], deadline: float,
-                  repeat_tol: float, max_nodes: int | None = None) -> list[StageOutcome]:
+                  repeat_tol: float, max_nodes: int | None = None,
+                  current: Sequence[ExactStrategies] | None = None) -> list[StageOutcome]:
         """The certified stages ``Qs`` (each of shape ``(J, B)``) to absolute tolerance ``tol``.
 
         Stages are solved at the normalized tolerance ``min(tol / alpha, repeat_tol)``, where
         ``repeat_tol`` is the tightest any stage of the sweep can ask for, so that a structure
         repeated across states and sweeps is solved once; stages of the batch with the same
         normalized payoffs are solved once, at the tightest tolerance any of them needs, warm
-        started at the first one's incumbent.  Raises :class:`OutOfTime` when solves are needed
-        after the deadline.
+        started at the first one's incumbent.  With ``current`` (exact strategies per stage), a
+        stage whose moved certificate already meets its tolerance with those strategies is not
+        solved (module docstring).  Raises :class:`OutOfTime` when solves are needed after the
+        deadline.
         """
         self.batches += 1
         stages = [self._normalize(Q, tol, repeat_tol) for Q in Qs]
+        moved = self._moved(Qs, stages, current)
         # the store is consulted in state order; misses are grouped by key (first state first)
         groups: dict[StoreKey, list[int]] = {}
         found: dict[StoreKey, StoreEntry | None] = {}
         answered: dict[int, tuple[float, ExactStrategies, Status]] = {}
         for s, st in enumerate(stages):
-            if st.key is None:
+            if st.key is None or s in moved:
                 continue
             if st.key in groups:
                 groups[st.key].append(s)
@@ -189,7 +211,35 @@ class StageCache:
                     self.store.put(key, StoreEntry(ans.upper, ans.gap, ans.strategies, ans.status, self))
                 for s in members:
                     answered[s] = (ans.upper, ans.strategies, ans.status)
-        return [self._outcome(st, answered.get(s)) for s, st in enumerate(stages)]
+        out = [moved[s] if s in moved else self._outcome(st, answered.get(s)) for s, st in enumerate(stages)]
+        self._last = [(np.array(Q, dtype=np.float64), o.upper) for Q, o in zip(Qs, out, strict=True)]
+        return out
+
+    def _moved(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
+               current: Sequence[ExactStrategies] | None) -> dict[int, StageOutcome]:
+        """The positions answered by their moved certificate, with their outcomes."""
+        if current is None or len(self._last) != len(Qs):
+            return {}
+        out: dict[int, StageOutcome] = {}
+        for s, (Q, st) in enumerate(zip(Qs, stages, strict=True)):
+            Q_old, U_old = self._last[s]
+            if st.key is None or Q_old.shape != Q.shape:
+                continue
+            # U' >= U + max(Q' - Q): the float difference is within EPS (|Q'| + |Q|) of the true one
+            shift = float((Q - Q_old).max()) + 2 * EPS * float((np.abs(Q) + np.abs(Q_old)).max())
+            upper = U_old + shift
+            upper += 4 * EPS * (abs(U_old) + abs(shift) + abs(upper))
+            if upper - float(Q.max()) > 0:  # never looser than the trivial bound max Q
+                upper = float(Q.max())
+            cheap = float(_payoff_float(st.Qt, current[s]))
+            if upper - cheap > st.alpha * st.need:
+                continue
+            ex = exact_value(st.Qt, current[s])
+            if upper - float(ex) <= st.alpha * st.need:
+                self.moved += 1
+                out[s] = StageOutcome(float_down(ex), max(upper, float_down(ex)), tuple(current[s]), ex,
+                                      Status.OPTIMAL)
+        return out
 
     def _normalize(self, Q: NDArray[np.float64], tol: float, repeat_tol: float) -> _Normalized:
         Qt = Q.reshape(*self.dims, Q.shape[-1])
@@ -227,6 +277,11 @@ class _Normalized:
     normalized: NDArray[np.float64]
     key: StoreKey | None  # None: a constant stage
     need: float
+
+
+def _payoff_float(Qt: NDArray[np.float64], xs: ExactStrategies) -> float:
+    """``min_b g_b(xs)`` in floats: a screen before the exact evaluation."""
+    return float(payoff_vector(Qt, [np.array([float(p) for p in x]) for x in xs]).min())
 
 
 def _seed_of(rng: RngLike) -> int:

@@ -1,0 +1,195 @@
+"""The improvement step of an uncertified sweep, batched over every state of the game.
+
+Policy iteration needs, in every state ``s``, team strategies ``x'(s)`` at least as good as the
+current ones on the stage ``Q_V(s)``: ``min_b g_b(x'(s)) >= min_b g_b(x(s))``, with
+``g_b(x) = sum_a prod_i x_i(a_i) Q_V(s, a, b)``.  The closer ``x'(s)`` comes to the *global* stage
+optimum, the fewer certified sweeps (one global stage solve per state each) the outer loop needs.
+Here every stage of the sweep is improved at once, with NumPy arrays over states and the batched
+matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`):
+
+* **Alternating best responses.**  With the other members fixed, member ``i``'s problem is the
+  matrix game ``max_{x_i} min_b x_i^T R_i``, ``R_i(a_i, b) = sum_{a_{-i}} prod_{k != i} x_k(a_k)
+  Q(a, b)``; a state keeps a member's answer only where it raises the state's value.
+* **One member with two actions, in a team of two.**  Member ``k`` plays ``(p, 1 - p)``; for a
+  fixed ``p`` the other member's problem is the matrix game ``R(p) = p Q_{k=0} + (1 - p)
+  Q_{k=1}``, so the stage value is ``max_p val(R(p))``, a function of one variable: it is scanned
+  on a grid of ``p`` (every state's games in one batch) and refined by golden-section search
+  around the best grid point.  This finds the global stage optimum up to the grid's resolution
+  (a peak narrower than one grid cell can be missed; the certified sweeps catch it).
+
+Every candidate's value is computed from its own strategies, and a state keeps the best of its
+candidates and its incumbent, so the step never decreases a state's value (up to the rounding of
+the float evaluation; the policy's certified value is computed afterwards in any case).  Nothing
+here is a bound: the lower bound of the solve is the evaluated policy, the upper bound comes from
+the certified sweeps.
+"""
+
+from __future__ import annotations
+
+import string
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..matrix_game import solve_matrix_games
+
+__all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
+
+#: Points of the grid over ``p`` and golden-section steps after it.
+_GRID = 33
+_GOLDEN_STEPS = 40
+_LOCAL_ROUNDS = 10
+_INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class BatchImprovement:
+    """Improved float strategies of every state, their values and the adversary's stage mixes.
+
+    Attributes
+    ----------
+    strategies
+        One array of shape ``(S, m_i)`` per member (rows on the simplex).
+    values
+        ``min_b g_b`` of those strategies per state (float evaluation).
+    mixes
+        An adversary mix per state, ``(S, B)``: the dual of the last member's best-response game
+        (used only for Newton points, never in a bound).
+    """
+
+    strategies: tuple[NDArray[np.float64], ...]
+    values: NDArray[np.float64]
+    mixes: NDArray[np.float64]
+
+
+def batch_improvable(dims: Sequence[int]) -> bool:
+    """True when :func:`improve_batch` searches the stage globally: a team of two, one member with two actions."""
+    return len(dims) == 2 and 2 in dims
+
+
+def _payoffs(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """``g_b(x(s))`` for every state: shape ``(S, B)``."""
+    out = Qt
+    for x in xs:  # contract the first remaining member axis each time
+        out = np.einsum("sa...,sa->s...", out, x)
+    return out
+
+
+def _reduced(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], i: int) -> NDArray[np.float64]:
+    """``R_i(s, a_i, b)`` for every state: shape ``(S, m_i, B)``."""
+    T = len(xs)
+    letters = string.ascii_lowercase[:T]
+    operands: list[NDArray[np.float64]] = [Qt]
+    subs = ["z" + letters + "y"]
+    for k in range(T):
+        if k != i:
+            operands.append(xs[k])
+            subs.append("z" + letters[k])
+    return np.einsum(",".join(subs) + "->z" + letters[i] + "y", *operands)
+
+
+def _simplex_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    x = np.clip(x, 0.0, None)
+    total = x.sum(axis=1, keepdims=True)
+    return np.where(total > 0, x / np.where(total > 0, total, 1.0), 1.0 / x.shape[1])
+
+
+def _keep_better(best: list[NDArray[np.float64]], best_val: NDArray[np.float64],
+                 cand: Sequence[NDArray[np.float64]], val: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Replace, in place, the states' profiles where ``cand`` scores higher; the new values."""
+    better = val > best_val
+    for i, x in enumerate(cand):
+        best[i] = np.where(better[:, None], x, best[i])
+    return np.where(better, val, best_val)
+
+
+def _local_search(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], rounds: int
+                  ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
+    """Alternating exact best responses in every state at once; never decreasing a state's value."""
+    cur = [np.array(x, dtype=np.float64) for x in xs]
+    val = _payoffs(Qt, cur).min(axis=1)
+    for _ in range(rounds):
+        old = val
+        for i in range(len(cur)):
+            cand = list(cur)
+            cand[i] = _simplex_rows(solve_matrix_games(_reduced(Qt, cur, i)).team)
+            val = _keep_better(cur, val, cand, _payoffs(Qt, cand).min(axis=1))
+        if not np.any(val > old + 1e-13 * np.maximum(1.0, np.abs(old))):
+            break
+    return cur, val
+
+
+def _line_values(Q0: NDArray[np.float64], Q1: NDArray[np.float64], p: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """For ``p`` of shape ``(S, G)``: the other member's best response to ``(p, 1 - p)`` and its value.
+
+    Returns the strategies ``(S, G, m)`` and the values ``(S, G)`` of the profiles, each the
+    minimum over ``b`` of the payoffs of the strategies returned (not the LP's own value).
+    """
+    S, G = p.shape
+    R = p[:, :, None, None] * Q0[:, None] + (1.0 - p[:, :, None, None]) * Q1[:, None]
+    R = R.reshape(S * G, *Q0.shape[1:])
+    x = _simplex_rows(solve_matrix_games(R).team)
+    vals = np.einsum("nab,na->nb", R, x).min(axis=1)
+    return x.reshape(S, G, -1), vals.reshape(S, G)
+
+
+def _scan_two_action_member(Qt: NDArray[np.float64], k: int
+                            ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
+    """``max_p val(R(p))`` per state for the two-action member ``k`` of a team of two (grid, then golden section)."""
+    S = Qt.shape[0]
+    Q0, Q1 = np.take(Qt, 0, axis=1 + k), np.take(Qt, 1, axis=1 + k)
+    grid = np.broadcast_to(np.linspace(0.0, 1.0, _GRID), (S, _GRID))
+    xo, vals = _line_values(Q0, Q1, grid)
+    g = np.argmax(vals, axis=1)
+    rows = np.arange(S)
+    best_p, best_x, best_v = grid[rows, g].copy(), xo[rows, g], vals[rows, g]
+    step = 1.0 / (_GRID - 1)
+    lo = np.clip(best_p - step, 0.0, 1.0)
+    hi = np.clip(best_p + step, 0.0, 1.0)
+    for _ in range(_GOLDEN_STEPS):
+        c = hi - _INV_PHI * (hi - lo)
+        d = lo + _INV_PHI * (hi - lo)
+        xs_, vs = _line_values(Q0, Q1, np.stack([c, d], axis=1))
+        left = vs[:, 0] >= vs[:, 1]   # keep the bracket around the better of the two points
+        hi = np.where(left, d, hi)
+        lo = np.where(left, lo, c)
+        for j, pj in ((0, c), (1, d)):
+            better = vs[:, j] > best_v
+            best_p = np.where(better, pj, best_p)
+            best_x = np.where(better[:, None], xs_[:, j], best_x)
+            best_v = np.where(better, vs[:, j], best_v)
+    xk = np.stack([best_p, 1.0 - best_p], axis=1)
+    profile = [xk, best_x] if k == 0 else [best_x, xk]
+    return profile, _payoffs(Qt, profile).min(axis=1)
+
+
+def improve_batch(Qt: NDArray[np.float64], incumbents: Sequence[NDArray[np.float64]], *,
+                  mixes: bool) -> BatchImprovement:
+    """Improve every state's strategies on its stage ``Qt[s]`` (shape ``(S, m_1, .., m_T, B)``).
+
+    Alternating best responses from the incumbents; for a team of two with a two-action member
+    (:func:`batch_improvable`) also the scan over that member's probability, followed by best
+    responses from its best point.  ``mixes`` asks for the adversary mixes (Newton points).
+    """
+    inc = [_simplex_rows(np.asarray(x, dtype=np.float64)) for x in incumbents]
+    best = list(inc)
+    best_val = _payoffs(Qt, best).min(axis=1)
+    cand, val = _local_search(Qt, inc, _LOCAL_ROUNDS)
+    best_val = _keep_better(best, best_val, cand, val)
+    dims = Qt.shape[1:-1]
+    if batch_improvable(dims):
+        scan, val = _scan_two_action_member(Qt, list(dims).index(2))
+        cand, val = _local_search(Qt, scan, 2)
+        best_val = _keep_better(best, best_val, cand, val)
+    S, B = Qt.shape[0], Qt.shape[-1]
+    y = adversary_mixes(Qt, best) if mixes else np.full((S, B), 1.0 / B)
+    return BatchImprovement(tuple(best), best_val, y)
+
+
+def adversary_mixes(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """:func:`~.primal.adversary_mix` of every state at once: the dual of the last member's
+    best-response game ``max_x min_b x^T R_T`` (the others at ``xs``), shape ``(S, B)``."""
+    return solve_matrix_games(_reduced(Qt, xs, len(xs) - 1)).adversary
