@@ -212,17 +212,18 @@ def bench_chain(repeats: int) -> dict[str, Any]:
 
 
 def bench_stochastic(states: list[int], seeds: list[int], workers: int, max_iter: int,
-                     max_nodes: int | None) -> list[dict[str, Any]]:
+                     max_nodes: int | None, tol: float) -> list[dict[str, Any]]:
     rows = []
     for n, seed in itertools.product(states, seeds):
         game = tg.random_game(n, [2, 3], 3, gamma=0.9, successors=3, rng=seed)
         runs = {}
         for jobs in (1, workers) if workers > 1 else (1,):
-            t0 = time.perf_counter()
-            res = solve_decentralized(game, max_iter=max_iter, max_nodes=max_nodes, n_jobs=jobs)
-            seconds = time.perf_counter() - t0
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = solve_decentralized(game, tol=tol, max_iter=max_iter, max_nodes=max_nodes, n_jobs=jobs)
+            seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
             runs[jobs] = res
-            rows.append({"states": n, "seed": seed, "jobs": jobs, "seconds": seconds,
+            rows.append({"states": n, "seed": seed, "jobs": jobs, "tol": tol, "seconds": seconds,
+                         "parent_cpu_seconds": cpu, "stage_moved": res.info["stage_moved"],
                          "status": str(res.status), "lower": res.lower, "upper": res.upper,
                          "gap": res.gap, "max_state_gap": float(np.max(res.values_upper - res.values_lower)),
                          "sweeps": res.info["sweeps"], "stage_solves": res.info["stage_solves"],
@@ -231,8 +232,9 @@ def bench_stochastic(states: list[int], seeds: list[int], workers: int, max_iter
                          "identical_to_serial": (res.lower, res.upper, res.info["nodes"])
                          == (runs[1].lower, runs[1].upper, runs[1].info["nodes"])
                          and bool(np.array_equal(res.values_upper, runs[1].values_upper))})
-            print(f"  {n} states seed {seed}, {jobs} job(s): {seconds:.1f}s, {res.status}, gap {res.gap:.2g}, "
-                  f"sweeps {res.info['sweeps']}, {res.info['stage_solves']} stage solves, "
+            print(f"  {n} states seed {seed}, {jobs} job(s): {seconds:.1f}s ({cpu:.1f} CPU s in this process), "
+                  f"{res.status}, gap {res.gap:.2g}, sweeps {res.info['sweeps']}, "
+                  f"{res.info['stage_solves']} stage solves ({res.info['stage_moved']} moved certificates), "
                   f"{res.info['nodes']} nodes", flush=True)
     return rows
 
@@ -317,7 +319,7 @@ def render(rows: list[dict[str, Any]], chain: dict[str, Any] | None, stoch: list
     if stoch:
         lines += ["",
                   "Random sparse games (team [2, 3], adversary 3, 3 successors, gamma 0.9), "
-                  f"`solve_decentralized(max_iter={meta['max_iter']})`:",
+                  f"`solve_decentralized(tol={meta['tol']:g}, max_iter={meta['max_iter']})`:",
                   "",
                   "| states | seed | jobs | seconds | status | gap | sweeps (improve, certify) | stage solves | "
                   "nodes | same as serial |",
@@ -369,6 +371,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-nodes", type=int, default=DEFAULT_MAX_NODES,
                     help=f"our node limit per stage solve (default {DEFAULT_MAX_NODES})")
     ap.add_argument("--max-iter", type=int, default=100, help="policy-iteration sweeps (default 100)")
+    ap.add_argument("--tol", type=float, default=FLOOR_1000_GAP,
+                    help=f"tol of the stochastic solves (default {FLOOR_1000_GAP:g}, the gap of the 1,000-state floor)")
     ap.add_argument("--output", type=Path, default=None,
                     help=f"the JSON file (default: {RESULTS.relative_to(ROOT)} after a full run, "
                          f"{PARTIAL.relative_to(ROOT)} after a reduced one)")
@@ -396,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     if "stochastic" in args.parts:
         print("stochastic games:", flush=True)
         stoch = bench_stochastic([int(n) for n in args.states], seeds, args.workers, args.max_iter,
-                                 args.max_nodes)
+                                 args.max_nodes, args.tol)
     meta = {
         "cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
         "numpy": np.__version__, "pyscipopt": pyscipopt.__version__,
@@ -405,6 +409,7 @@ def main(argv: list[str] | None = None) -> int:
         "load_before": load_before, "load_after": os.getloadavg()[0],
         "command": "python bench/bench_decentralized.py" + "".join(f" {a}" for a in (argv or sys.argv[1:])),
         "scip_time_limit": args.scip_time_limit, "max_nodes": args.max_nodes, "max_iter": args.max_iter,
+        "tol": args.tol,
         "workers": args.workers, "seeds": seeds,
     }
     text = render(rows, chain, stoch, meta)

@@ -14,7 +14,7 @@ matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`):
   fixed ``p`` the other member's problem is the matrix game ``R(p) = p Q_{k=0} + (1 - p)
   Q_{k=1}``, so the stage value is ``max_p val(R(p))``, a function of one variable: it is scanned
   on a grid of ``p`` (every state's games in one batch) and refined by golden-section search
-  around the best grid point.  This finds the global stage optimum up to the grid's resolution
+  around the best few local maxima of the grid.  This finds the global stage optimum up to the grid's resolution
   (a peak narrower than one grid cell can be missed; the certified sweeps catch it).
 
 Every candidate's value is computed from its own strategies, and a state keeps the best of its
@@ -37,9 +37,10 @@ from ..matrix_game import solve_matrix_games
 
 __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
 
-#: Points of the grid over ``p`` and golden-section steps after it.
-_GRID = 33
-_GOLDEN_STEPS = 40
+#: Points of the grid over ``p``, grid peaks refined, and golden-section steps for each.
+_GRID = 65
+_PEAKS = 3
+_GOLDEN_STEPS = 36
 _LOCAL_ROUNDS = 10
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
@@ -136,33 +137,63 @@ def _line_values(Q0: NDArray[np.float64], Q1: NDArray[np.float64], p: NDArray[np
     return x.reshape(S, G, -1), vals.reshape(S, G)
 
 
+class _Best:
+    """The best point ``(p, x, value)`` seen so far per row, updated in place."""
+
+    def __init__(self, p: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.float64]) -> None:
+        self.p, self.x, self.v = p, x, v
+
+    def offer(self, p: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.float64]) -> None:
+        better = v > self.v
+        self.p = np.where(better, p, self.p)
+        self.x = np.where(better[:, None], x, self.x)
+        self.v = np.where(better, v, self.v)
+
+
+def _golden(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.float64],
+            b: NDArray[np.float64], best: _Best) -> None:
+    """Golden-section search of ``val(R(p))`` on ``[a, b]`` per row: one new point per row and step."""
+    c, d = b - _INV_PHI * (b - a), a + _INV_PHI * (b - a)
+    xs_, vs = _line_values(Q0, Q1, np.stack([c, d], axis=1))
+    xc, fc, xd, fd = xs_[:, 0], vs[:, 0], xs_[:, 1], vs[:, 1]
+    best.offer(c, xc, fc)
+    best.offer(d, xd, fd)
+    for _ in range(_GOLDEN_STEPS):
+        left = fc >= fd             # keep the bracket around the better of the two inner points
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        c_new, d_new = b - _INV_PHI * (b - a), a + _INV_PHI * (b - a)
+        new_p = np.where(left, c_new, d_new)
+        xn, vn = _line_values(Q0, Q1, new_p[:, None])
+        xn, vn = xn[:, 0], vn[:, 0]
+        xc, xd = np.where(left[:, None], xn, xd), np.where(left[:, None], xc, xn)
+        fc, fd = np.where(left, vn, fd), np.where(left, fc, vn)
+        c, d = np.where(left, c_new, d), np.where(left, c, d_new)
+        best.offer(new_p, xn, vn)
+
+
 def _scan_two_action_member(Qt: NDArray[np.float64], k: int
                             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
-    """``max_p val(R(p))`` per state for the two-action member ``k`` of a team of two (grid, then golden section)."""
+    """``max_p val(R(p))`` per state for the two-action member ``k`` of a team of two.
+
+    A grid over ``p``, then golden-section search around each of the ``_PEAKS`` best local maxima
+    of the grid (a kink peak between two grid points can score below a smooth rise elsewhere).
+    """
     S = Qt.shape[0]
     Q0, Q1 = np.take(Qt, 0, axis=1 + k), np.take(Qt, 1, axis=1 + k)
     grid = np.broadcast_to(np.linspace(0.0, 1.0, _GRID), (S, _GRID))
     xo, vals = _line_values(Q0, Q1, grid)
-    g = np.argmax(vals, axis=1)
-    rows = np.arange(S)
-    best_p, best_x, best_v = grid[rows, g].copy(), xo[rows, g], vals[rows, g]
+    padded = np.pad(vals, ((0, 0), (1, 1)), constant_values=-np.inf)
+    peak = (vals >= padded[:, :-2]) & (vals >= padded[:, 2:])
+    order = np.argsort(-np.where(peak, vals, -np.inf), axis=1, kind="stable")[:, :_PEAKS]   # (S, K)
+    rows = np.repeat(np.arange(S), _PEAKS)
+    g = order.reshape(-1)
+    best = _Best(grid[rows, g].copy(), xo[rows, g], vals[rows, g])
     step = 1.0 / (_GRID - 1)
-    lo = np.clip(best_p - step, 0.0, 1.0)
-    hi = np.clip(best_p + step, 0.0, 1.0)
-    for _ in range(_GOLDEN_STEPS):
-        c = hi - _INV_PHI * (hi - lo)
-        d = lo + _INV_PHI * (hi - lo)
-        xs_, vs = _line_values(Q0, Q1, np.stack([c, d], axis=1))
-        left = vs[:, 0] >= vs[:, 1]   # keep the bracket around the better of the two points
-        hi = np.where(left, d, hi)
-        lo = np.where(left, lo, c)
-        for j, pj in ((0, c), (1, d)):
-            better = vs[:, j] > best_v
-            best_p = np.where(better, pj, best_p)
-            best_x = np.where(better[:, None], xs_[:, j], best_x)
-            best_v = np.where(better, vs[:, j], best_v)
-    xk = np.stack([best_p, 1.0 - best_p], axis=1)
-    profile = [xk, best_x] if k == 0 else [best_x, xk]
+    _golden(Q0[rows], Q1[rows], np.clip(best.p - step, 0.0, 1.0), np.clip(best.p + step, 0.0, 1.0), best)
+    pick = np.arange(S) * _PEAKS + np.argmax(best.v.reshape(S, _PEAKS), axis=1)
+    xk = np.stack([best.p[pick], 1.0 - best.p[pick]], axis=1)
+    profile = [xk, best.x[pick]] if k == 0 else [best.x[pick], xk]
     return profile, _payoffs(Qt, profile).min(axis=1)
 
 

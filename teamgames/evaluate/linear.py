@@ -1,7 +1,8 @@
 """Policy evaluation: the linear system ``(I - gamma P) V = r`` of one stationary policy, dense or sparse.
 
-Systems with at most :data:`DENSE_SOLVE_LIMIT` states (or given as dense arrays) are solved by dense
-LU.  Larger sparse systems use a direct sparse LU when they are chain-like (at most four entries per
+Systems with at most :data:`DENSE_SOLVE_LIMIT` states (or given as dense arrays, or sparse with more
+than a tenth of their entries set) are solved by dense LU: its cubic cost passes a sparse solve's
+near 300 states for a few dozen entries per row.  Larger sparse systems use a direct sparse LU when they are chain-like (at most four entries per
 row), else GMRES with iterative refinement down to rounding level, and value iteration on the fixed
 policy (a ``gamma``-contraction) as the last resort.  The callers certify every solution by its
 Bellman residual, so a solver's own tolerance never enters a certificate.  :data:`DENSE_SOLVE_LIMIT`
@@ -20,7 +21,7 @@ from .mdp import MDPTransition
 __all__ = ["DENSE_SOLVE_LIMIT", "evaluate_chain", "apply_transition", "select_rows"]
 
 #: Linear systems with at most this many states are solved by dense LU.
-DENSE_SOLVE_LIMIT = 1500
+DENSE_SOLVE_LIMIT = 300
 
 
 def select_rows(P: MDPTransition, policy: NDArray[np.int64], n_actions: int) -> MDPTransition:
@@ -57,7 +58,7 @@ def evaluate_chain(r: NDArray[np.float64], P: MDPTransition, gamma: float,
     S = r.shape[0]
     if gamma == 0.0:
         return r.astype(np.float64, copy=True)
-    if isinstance(P, np.ndarray) or S <= DENSE_SOLVE_LIMIT:
+    if isinstance(P, np.ndarray) or S <= DENSE_SOLVE_LIMIT or P.nnz > 0.1 * S * S:
         M = np.eye(S) - gamma * (P if isinstance(P, np.ndarray) else P.toarray())
         try:
             return np.asarray(np.linalg.solve(M, r), dtype=np.float64)
