@@ -125,3 +125,18 @@ def test_random_game_interval_holds_its_policy_and_lies_below_the_correlated_val
     assert res.lower <= v + wc.error_bound + 1e-9 and v - wc.error_bound - 1e-9 <= res.upper
     cor = solve_correlated(game)
     assert res.lower <= cor.upper + 1e-9                      # E_dec <= E_cor
+
+
+@pytest.mark.slow  # starts worker processes and solves 600 states twice (about half a minute)
+def test_improvement_blocks_on_two_processes_give_the_serial_result():
+    # 600 states: three blocks of the batched improvement, sent to the workers in every uncertified
+    # sweep; the blocks do not depend on the workers, so no field of the result may change
+    from test_decentralized_parallel import _assert_same
+
+    game = tg.random_game(600, [2, 3], 3, gamma=0.9, successors=3, rng=2)
+    serial = dec.solve_decentralized(game, tol=1e-6)
+    par = dec.solve_decentralized(game, tol=1e-6, n_jobs=2)
+    assert serial.info["sweeps"]["improve"] > 0
+    assert par.info["workers"]["dispatched"] >= 3 * serial.info["sweeps"]["improve"]
+    _assert_same(serial, par)
+    assert serial.status == "optimal" and np.max(serial.values_upper - serial.values_lower) <= 1e-6

@@ -31,8 +31,8 @@ from ..workers import check_jobs, check_scheduler_address, connect_scheduler
 from .primal import ExactStrategies, adversary_mix, improve_stage
 from .stage import solve_stage_decentralized
 
-__all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "StagePool",
-           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs"]
+__all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
+           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs"]
 
 _Job = TypeVar("_Job")
 _Answer = TypeVar("_Answer")
@@ -182,6 +182,43 @@ def improve_stage_jobs(jobs: Sequence[ImproveJob]) -> list[ImproveAnswer]:
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class ImproveBlockJob:
+    """A block of states of an uncertified sweep, improved at once (:func:`~.improve.improve_batch`).
+
+    ``stages`` has shape ``(n, m_1, .., m_T, B)``, ``incumbents`` one ``(n, m_i)`` array per
+    member; ``exact`` asks for small-denominator strategies chosen by their exact value (rational
+    games), else the floats' own binary values; ``tol`` is the tolerance of that choice.
+    """
+
+    stages: NDArray[np.float64]
+    incumbents: tuple[NDArray[np.float64], ...]
+    tol: float
+    mix: bool
+    exact: bool
+
+
+def improve_block_jobs(jobs: Sequence[ImproveBlockJob]) -> list[tuple[ImproveAnswer, ...]]:
+    """Per block, its states' exact strategies and (when asked) the adversary's mixes, in order."""
+    from threadpoolctl import threadpool_limits
+
+    from .improve import improve_batch
+    from .primal import binary_distribution, exact_strategies
+
+    out = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for job in jobs:
+            res = improve_batch(job.stages, job.incumbents, mixes=job.mix)
+            block = []
+            for s in range(job.stages.shape[0]):
+                xs = [x[s] for x in res.strategies]
+                exact = (exact_strategies(job.stages[s], xs, 10**6, job.tol)[0] if job.exact
+                         else tuple(binary_distribution(x) for x in xs))
+                block.append(ImproveAnswer(exact, res.mixes[s] if job.mix else None))
+            out.append(tuple(block))
+    return out
+
+
 class StagePool:
     """The workers of one solve; :meth:`map` answers jobs in their order.  A context manager.
 
@@ -223,9 +260,11 @@ class StagePool:
         """The answers of certified stage ``jobs``, in order (:func:`solve_stage_jobs`)."""
         return self.run(solve_stage_jobs, jobs)
 
-    def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job]) -> list[_Answer]:
-        """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch is small."""
-        if self.workers.serial or len(jobs) < self.workers.min_batch:
+    def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job], *,
+            min_batch: int | None = None) -> list[_Answer]:
+        """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch has fewer
+        than ``min_batch`` jobs (default :attr:`Workers.min_batch`)."""
+        if self.workers.serial or len(jobs) < (self.workers.min_batch if min_batch is None else min_batch):
             return fn(jobs)
         self.dispatched += len(jobs)
         if self._client is not None:

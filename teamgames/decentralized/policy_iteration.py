@@ -29,14 +29,17 @@ from ..game import TeamGame
 from ..numerics import float_down
 from ..policy import ProductPolicy, uniform_product_policy
 from ..results import SolveParameters, SolveResult, Status
-from .improve import adversary_mixes, batch_improvable, improve_batch
+from .improve import adversary_mixes, batch_improvable
 from .lp import EPS
-from .parallel import ImproveJob, StagePool, Workers, improve_stage_jobs
-from .primal import ExactStrategies, binary_distribution, exact_strategies
+from .parallel import ImproveBlockJob, ImproveJob, StagePool, Workers, improve_block_jobs, improve_stage_jobs
+from .primal import ExactStrategies
 from .stage import DEFAULT_MAX_NODES
 from .store import OutOfTime, StageCache, StageStore
 
 __all__ = ["solve_decentralized"]
+
+#: States per block of the batched improvement (the unit of work sent to a worker).
+_BLOCK = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,15 +164,16 @@ class _PolicyIteration:
 
     def _improved_batch(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
                         ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
-        """The uncertified step of every state at once (:func:`.improve.improve_batch`)."""
-        res = improve_batch(Qt, margs, mixes=self.accelerate)
+        """The uncertified step of every state, in blocks of states improved at once
+        (:func:`.improve.improve_batch`); the blocks are the same whatever the workers, so the
+        answers are too, and two or more blocks go to the workers."""
         S = Qt.shape[0]
-        if self.use_exact:  # small denominators (exact evaluation of binary fractions is slow)
-            strategies = [exact_strategies(Qt[s], [x[s] for x in res.strategies], 10**6, self.stage_target)[0]
-                          for s in range(S)]
-        else:
-            strategies = [tuple(binary_distribution(x[s]) for x in res.strategies) for s in range(S)]
-        return strategies, res.mixes
+        jobs = [ImproveBlockJob(Qt[lo:lo + _BLOCK], tuple(m[lo:lo + _BLOCK] for m in margs), self.stage_target,
+                                self.accelerate, self.use_exact) for lo in range(0, S, _BLOCK)]
+        answers = [a for block in self.pool.run(improve_block_jobs, jobs, min_batch=2) for a in block]
+        ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
+                       for a in answers])
+        return [a.strategies for a in answers], ys
 
     def _improved(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
                   ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
