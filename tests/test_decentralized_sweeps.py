@@ -140,3 +140,35 @@ def test_improvement_blocks_on_two_processes_give_the_serial_result():
     assert par.info["workers"]["dispatched"] >= 3 * serial.info["sweeps"]["improve"]
     _assert_same(serial, par)
     assert serial.status == "optimal" and np.max(serial.values_upper - serial.values_lower) <= 1e-6
+
+
+def test_a_stage_job_past_its_deadline_answers_with_the_sound_correlated_bound():
+    import time
+
+    from teamgames.decentralized.parallel import ImproveJob, StageJob, improve_stage_jobs, solve_stage_job
+
+    # agreement(2, 2): decentralized value 1/4 (uniform play), correlated value 1/2 (the team agrees
+    # on a fair coin), so the bound must lie in [1/4, 1/2] up to rounding
+    Q = _agreement(2, 2).reshape(4, 2)
+    inc = (np.full(2, 0.5), np.full(2, 0.5))
+    late = StageJob(Q, (2, 2), 1e-9, inc, None, time.time() - 1.0, (0, 0, 0))
+    ans = solve_stage_job(late)
+    assert ans.status == "time_limit" and ans.nodes == 0
+    assert 0.25 <= ans.upper <= 0.5 + 1e-12
+    assert exact_value(Q.reshape(2, 2, 2), ans.strategies) == Fraction(1, 4)
+    assert abs(ans.gap - (ans.upper - 0.25)) <= 1e-15
+    # random stages: the late bound is above the exact value of a full solve's optimum
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        R = rng.uniform(0, 1, size=(6, 3))
+        start = (rng.dirichlet(np.ones(2)), rng.dirichlet(np.ones(3)))
+        ans = solve_stage_job(StageJob(R, (2, 3), 1e-9, start, None, time.time() - 1.0, (0, 0, 0)))
+        full = dec.solve_stage_decentralized(R.reshape(2, 3, 3), (2, 3), tol=1e-9)
+        assert full.exact_lower <= Fraction(ans.upper)
+        assert exact_value(R.reshape(2, 3, 3), ans.strategies) <= Fraction(full.upper)
+    # an improvement job past its deadline keeps its incumbent
+    job = ImproveJob(R.reshape(2, 3, 3), start, 1e-9, True, False, time.time() - 1.0)
+    kept = improve_stage_jobs([job])[0]
+    assert kept.mix is None
+    assert np.allclose(np.concatenate([[float(p) for p in x] for x in kept.strategies]), np.concatenate(start),
+                       atol=1e-15)

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from ..errors import FormatError, SolverError
 from ..results import Status
 from ..workers import check_jobs, check_scheduler_address, connect_scheduler
+from .lp import EPS
 from .primal import ExactStrategies, adversary_mix, improve_stage
 from .stage import solve_stage_decentralized
 
@@ -120,8 +121,13 @@ class StageAnswer:
 
 
 def solve_stage_job(job: StageJob) -> StageAnswer:
-    """Solve one job with :func:`~teamgames.decentralized.solve_stage_decentralized`."""
-    # past the deadline a solve still returns its root certificate (a tiny limit, never none)
+    """Solve one job with :func:`~teamgames.decentralized.solve_stage_decentralized`.
+
+    A job that starts past its (opt-in) deadline is answered without a search: the correlated
+    bound (:func:`_correlated_answer`) and the incumbent.
+    """
+    if job.deadline is not None and time.time() >= job.deadline:
+        return _correlated_answer(job)
     limit = None if job.deadline is None else max(job.deadline - time.time(), 1e-3)
     sol = solve_stage_decentralized(job.normalized, job.dims, tol=job.tol, time_limit=limit,
                                     max_nodes=job.max_nodes, incumbent=list(job.incumbent),
@@ -129,6 +135,31 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     if sol.exact_strategies is None:  # pragma: no cover - always set by the stage solver
         raise SolverError("decentralized stage: no exact strategies returned")
     return StageAnswer(sol.upper, max(sol.gap, 0.0), sol.exact_strategies, Status(sol.status), int(sol.nodes))
+
+
+def _correlated_answer(job: StageJob) -> StageAnswer:
+    """The incumbent and the correlated stage bound: ``val_dec(Qn) <= val_cor(Qn) <= max_j (Qn y)_j``.
+
+    Product play is one correlated play, and for any adversary mix ``y`` the team's correlated
+    value is at most its best reply ``max_j (Qn y)_j``; ``y`` is the stage LP's (one LP over the
+    joint actions).  The float product is within ``(B + 2) eps max|Qn|`` of the exact one and ``y``
+    sums to one within ``B eps``, so the margin below makes the bound hold for the exact ``y``.
+    """
+    from ..matrix_game import solve_matrix_game
+    from .payoff import exact_value
+    from .primal import binary_distribution
+
+    Qn = job.normalized
+    y = np.clip(np.asarray(solve_matrix_game(Qn).adversary, dtype=np.float64), 0.0, None)
+    y = y / y.sum()
+    B = Qn.shape[1]
+    scale = float(np.abs(Qn).max())
+    upper = float((Qn @ y).max()) + 4 * (2 * B + 4) * EPS * max(scale, 1e-300)
+    upper = min(upper, float(Qn.max()))  # never above the largest payoff
+    xs = tuple(binary_distribution(x) for x in job.incumbent)
+    lower = float(exact_value(Qn.reshape(*job.dims, B), xs))
+    upper = max(upper, lower)
+    return StageAnswer(upper, max(upper - lower, 0.0), xs, Status.TIME_LIMIT, 0)
 
 
 def solve_stage_jobs(jobs: Sequence[StageJob]) -> list[StageAnswer]:
@@ -151,7 +182,9 @@ class ImproveJob:
 
     ``mix`` asks for the adversary's stage mix at the improved strategies as well (Newton points);
     ``exact`` for strategies with small denominators, chosen by their exact value (rational games,
-    whose policies are evaluated in rationals), else the floats' own binary values.
+    whose policies are evaluated in rationals), else the floats' own binary values.  Past the
+    opt-in ``deadline`` (``time.time()``) the incumbent is kept as it is (an improvement step
+    only needs not to lose value).
     """
 
     stage: NDArray[np.float64]
@@ -159,6 +192,7 @@ class ImproveJob:
     tol: float
     mix: bool
     exact: bool = True
+    deadline: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,9 +207,17 @@ def improve_stage_jobs(jobs: Sequence[ImproveJob]) -> list[ImproveAnswer]:
     """:func:`~.primal.improve_stage` (and :func:`~.primal.adversary_mix`) of each job, BLAS on one thread."""
     from threadpoolctl import threadpool_limits
 
+    from ..exact import rationalize_distribution
+    from .primal import binary_distribution
+
     out = []
     with threadpool_limits(limits=1, user_api="blas"):
         for job in jobs:
+            if job.deadline is not None and time.time() >= job.deadline:
+                keep = (tuple(tuple(rationalize_distribution(x)) for x in job.incumbent) if job.exact
+                        else tuple(binary_distribution(x) for x in job.incumbent))
+                out.append(ImproveAnswer(keep, None))
+                continue
             xs = improve_stage(job.stage, list(job.incumbent), job.tol, exact=job.exact)
             y = adversary_mix(job.stage, [np.array([float(p) for p in x]) for x in xs]) if job.mix else None
             out.append(ImproveAnswer(xs, y))

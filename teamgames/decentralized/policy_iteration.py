@@ -180,8 +180,9 @@ class _PolicyIteration:
         """The uncertified step, stage by stage (:func:`.primal.improve_stage`, on the pool)."""
         game = self.game
         ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
+        wall = None if math.isinf(self.deadline) else time.time() + (self.deadline - time.perf_counter())
         improved = self.pool.run(improve_stage_jobs, [
-            ImproveJob(Qt[s], tuple(m[s] for m in margs), self.stage_target, self.accelerate, self.use_exact)
+            ImproveJob(Qt[s], tuple(m[s] for m in margs), self.stage_target, self.accelerate, self.use_exact, wall)
             for s in range(game.n_states)])
         for s, a in enumerate(improved):
             if a.mix is not None:
