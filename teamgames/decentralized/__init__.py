@@ -35,6 +35,8 @@ Parts (each module's docstring states its piece of the method):
 * :mod:`.store` -- stage certificates reused up to affine maps (:class:`StageStore`, owned by a
   solve or handed to it).
 * :mod:`.policy_iteration` -- :func:`solve_decentralized`, the stochastic iteration below.
+* :mod:`.improve` -- the uncertified improvement step of every state at once (batched best
+  responses; for a team of two with a two-action member, a scan over its probability).
 * :mod:`.parallel` -- the certified stage solves of a sweep on local processes or a Dask scheduler
   (:class:`Workers`), each a function of its inputs, so the results equal the serial ones.
 
