@@ -221,6 +221,14 @@ def improve_batch(Qt: NDArray[np.float64], incumbents: Sequence[NDArray[np.float
 
 
 def adversary_mixes(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """:func:`~.primal.adversary_mix` of every state at once: the dual of the last member's
-    best-response game ``max_x min_b x^T R_T`` (the others at ``xs``), shape ``(S, B)``."""
-    return solve_matrix_games(_reduced(Qt, xs, len(xs) - 1)).adversary
+    """An adversary mix per state that leaves no member a profitable deviation, shape ``(S, B)``.
+
+    The matrix game whose rows are every member's actions, row ``(i, a_i)`` being ``R_i(a_i, .)``
+    (the others at ``xs``): its adversary strategy ``y`` minimizes the best gain of any single
+    member's deviation.  At a local optimum of the stage where several members mix, ``y`` is the
+    multiplier of the constraints ``v <= g_b(x)`` (every member's support indifferent against it),
+    which is what a Newton step needs; the dual of one member's best-response game alone need not
+    make the others indifferent.  Used only to form Newton points (never in a bound).
+    """
+    rows = np.concatenate([_reduced(Qt, xs, i) for i in range(len(xs))], axis=1)
+    return solve_matrix_games(rows).adversary

@@ -57,6 +57,20 @@ class _Evaluated:
     exact: Fraction | None
 
 
+def _product_policy(strategies: list[list[tuple[Fraction, ...]]]) -> ProductPolicy:
+    """The product policy of exact per-state strategies (one list per member).
+
+    Every strategy here sums to one exactly by construction (the stage solver's and the improvement
+    step's exact strategies), so :meth:`ProductPolicy.from_arrays`'s check in rationals, which costs
+    more than a sweep's improvement on thousands of states, is not repeated.
+    """
+    exact = tuple(np.array(x, dtype=object) for x in strategies)
+    floats = tuple(e.astype(np.float64) for e in exact)
+    for a in (*exact, *floats):
+        a.flags.writeable = False
+    return ProductPolicy(marginals=floats, exact_marginals=exact)
+
+
 def _q_rounding_error(game: TeamGame, V: NDArray[np.float64]) -> NDArray[np.float64]:
     """Per state, a bound on the rounding error of ``game.q_values(V)`` (float sums of products)."""
     P = game.transition_matrix
@@ -227,7 +241,7 @@ class _PolicyIteration:
         if run.certify:
             self._certify_bound(U)
         previous = run.current.lower
-        run.current = _evaluate(game, ProductPolicy.from_arrays([np.array(x, dtype=object) for x in new_x]),
+        run.current = _evaluate(game, _product_policy(new_x),
                                 self.use_exact)
         improvement = max(0.0, float(np.max(run.current.lower - previous)))
         self._next_point(ys, improvement)
