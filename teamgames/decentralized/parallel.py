@@ -33,7 +33,8 @@ from .primal import ExactStrategies, adversary_mix, improve_stage
 from .stage import solve_stage_decentralized
 
 __all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
-           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs"]
+           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
+           "correlated_upper_bounds"]
 
 _Job = TypeVar("_Job")
 _Answer = TypeVar("_Answer")
@@ -137,27 +138,35 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     return StageAnswer(sol.upper, max(sol.gap, 0.0), sol.exact_strategies, Status(sol.status), int(sol.nodes))
 
 
-def _correlated_answer(job: StageJob) -> StageAnswer:
-    """The incumbent and the correlated stage bound: ``val_dec(Qn) <= val_cor(Qn) <= max_j (Qn y)_j``.
+def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Proven upper bounds on ``val_dec(Q[s])`` for stages ``Q`` of shape ``(S, J, B)``: the correlated bound.
 
-    Product play is one correlated play, and for any adversary mix ``y`` the team's correlated
-    value is at most its best reply ``max_j (Qn y)_j``; ``y`` is the stage LP's (one LP over the
-    joint actions).  The float product is within ``(B + 2) eps max|Qn|`` of the exact one and ``y``
-    sums to one within ``B eps``, so the margin below makes the bound hold for the exact ``y``.
+    Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
+    ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is the
+    stage LP's (:func:`teamgames.matrix_game.solve_matrix_games`, all states at once).  The float
+    product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums to one
+    within ``B eps``, so the margin below makes each bound hold for the exact distribution ``y``.
+    The bound never exceeds ``max Q``.
     """
-    from ..matrix_game import solve_matrix_game
+    from ..matrix_game import solve_matrix_games
+
+    y = np.clip(np.asarray(solve_matrix_games(Q).adversary, dtype=np.float64), 0.0, None)
+    y = y / y.sum(axis=1, keepdims=True)
+    B = Q.shape[2]
+    scale = np.maximum(np.abs(Q).max(axis=(1, 2)), 1e-300)
+    upper = np.einsum("sjb,sb->sj", Q, y).max(axis=1) + 4 * (2 * B + 4) * EPS * scale
+    return np.minimum(upper, Q.max(axis=(1, 2)))
+
+
+def _correlated_answer(job: StageJob) -> StageAnswer:
+    """The incumbent and the correlated stage bound (:func:`correlated_upper_bounds`), no search."""
     from .payoff import exact_value
     from .primal import binary_distribution
 
     Qn = job.normalized
-    y = np.clip(np.asarray(solve_matrix_game(Qn).adversary, dtype=np.float64), 0.0, None)
-    y = y / y.sum()
-    B = Qn.shape[1]
-    scale = float(np.abs(Qn).max())
-    upper = float((Qn @ y).max()) + 4 * (2 * B + 4) * EPS * max(scale, 1e-300)
-    upper = min(upper, float(Qn.max()))  # never above the largest payoff
+    upper = float(correlated_upper_bounds(Qn[None])[0])
     xs = tuple(binary_distribution(x) for x in job.incumbent)
-    lower = float(exact_value(Qn.reshape(*job.dims, B), xs))
+    lower = float(exact_value(Qn.reshape(*job.dims, Qn.shape[1]), xs))
     upper = max(upper, lower)
     return StageAnswer(upper, max(upper - lower, 0.0), xs, Status.TIME_LIMIT, 0)
 

@@ -40,7 +40,7 @@ from .._rng import RngLike
 from ..numerics import float_down
 from ..results import Status
 from .lp import EPS
-from .parallel import StageJob, StagePool, solve_stage_jobs
+from .parallel import StageJob, StagePool, correlated_upper_bounds, solve_stage_jobs
 from .payoff import exact_value, payoff_vector
 from .primal import ExactStrategies
 
@@ -131,9 +131,9 @@ class StageCache:
     hits, solves, nodes
         Stages answered by the store (or by a solve of the same batch), stages solved, and their
         branch-and-bound nodes.
-    moved
-        Stages answered by the certificate of the stage last certified at their position, moved
-        (see the module docstring).
+    moved, correlated
+        Stages answered by the certificate of the stage last certified at their position, moved,
+        and by the correlated bound (see the module docstring).
     seed
         The integer from which every stage solve's random starts are seeded.
     """
@@ -149,6 +149,7 @@ class StageCache:
         self.nodes = 0
         self.batches = 0
         self.moved = 0
+        self.correlated = 0
         # per batch position: the last stage certified there and its proven upper bound
         self._last: list[tuple[NDArray[np.float64], float]] = []
 
@@ -176,6 +177,7 @@ class StageCache:
         self.batches += 1
         stages = [self._normalize(Q, tol, repeat_tol) for Q in Qs]
         moved = self._moved(Qs, stages, current)
+        moved.update(self._correlated(Qs, stages, current, moved))
         # the store is consulted in state order; misses are grouped by key (first state first)
         groups: dict[StoreKey, list[int]] = {}
         found: dict[StoreKey, StoreEntry | None] = {}
@@ -213,6 +215,26 @@ class StageCache:
                     answered[s] = (ans.upper, ans.strategies, ans.status)
         out = [moved[s] if s in moved else self._outcome(st, answered.get(s)) for s, st in enumerate(stages)]
         self._last = [(np.array(Q, dtype=np.float64), o.upper) for Q, o in zip(Qs, out, strict=True)]
+        return out
+
+    def _correlated(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
+                    current: Sequence[ExactStrategies] | None, skip: dict[int, StageOutcome]
+                    ) -> dict[int, StageOutcome]:
+        """The positions whose correlated bound the current strategies meet, with their outcomes."""
+        todo = [s for s, st in enumerate(stages) if st.key is not None and s not in skip]
+        if current is None or not todo:
+            return {}
+        bounds = correlated_upper_bounds(np.stack([np.asarray(Qs[s], dtype=np.float64) for s in todo]))
+        out: dict[int, StageOutcome] = {}
+        for s, upper in zip(todo, bounds.tolist(), strict=True):
+            st = stages[s]
+            if upper - float(_payoff_float(st.Qt, current[s])) > st.alpha * st.need:
+                continue
+            ex = exact_value(st.Qt, current[s])
+            if upper - float(ex) <= st.alpha * st.need:
+                self.correlated += 1
+                out[s] = StageOutcome(float_down(ex), max(upper, float_down(ex)), tuple(current[s]), ex,
+                                      Status.OPTIMAL)
         return out
 
     def _moved(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
