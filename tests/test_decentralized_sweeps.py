@@ -172,3 +172,26 @@ def test_a_stage_job_past_its_deadline_answers_with_the_sound_correlated_bound()
     assert kept.mix is None
     assert np.allclose(np.concatenate([[float(p) for p in x] for x in kept.strategies]), np.concatenate(start),
                        atol=1e-15)
+
+
+def test_interval_bisection_bounds_are_sound_and_close_at_the_optimum():
+    from teamgames.decentralized.interval import interval_upper_bounds
+
+    # agreement(2, 2): val(p) = p (1 - p), a smooth peak of 1/4 at p = 1/2; an interval's vertex
+    # bound exceeds it by about a quarter of its width, so a level 1e-3 above closes
+    A = _agreement(2, 2)[None]
+    upper, closed = interval_upper_bounds(A, 0, np.array([0.25 + 1e-3]))
+    assert closed[0] and 0.25 <= upper[0] <= 0.25 + 1e-3
+    upper, closed = interval_upper_bounds(A, 0, np.array([0.25 - 1e-6]))   # below the value
+    assert not closed[0] and upper[0] >= 0.25
+    # random stages, the two-action member first or second: against the branch and bound
+    rng = np.random.default_rng(11)
+    for dims, k in (((2, 3), 0), ((3, 2), 1), ((2, 4), 0)):
+        Qt = rng.uniform(0, 1, size=(6, *dims, 3))
+        full = [dec.solve_stage_decentralized(Q, dims, tol=1e-10) for Q in Qt]
+        lo = np.array([float(f.exact_lower) for f in full])
+        upper, closed = interval_upper_bounds(Qt, k, lo + 1e-8)
+        assert closed.any() and np.all(upper[closed] <= lo[closed] + 1e-8)
+        assert all(Fraction(u) >= f.exact_lower for u, f in zip(upper, full, strict=True))
+        upper, closed = interval_upper_bounds(Qt, k, lo - 1e-4)            # no interval can close there
+        assert not closed.any() and np.all(upper >= lo)

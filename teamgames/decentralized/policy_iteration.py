@@ -464,7 +464,7 @@ def solve_decentralized(
     up = up + 4 * EPS * max(1.0, abs(up)) * S
     info: dict[str, Any] = {
         "stage_solves": cache.solves, "stage_cache_hits": cache.hits, "stage_moved": cache.moved,
-        "stage_correlated": cache.correlated,
+        "stage_correlated": cache.correlated, "stage_intervals": cache.intervals,
         "nodes": cache.nodes,
         "stage_status": run.stage_status, "sweeps": {"improve": run.improve_sweeps,
                                                      "certify": run.certify_sweeps},

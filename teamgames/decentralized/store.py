@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from .._rng import RngLike
 from ..numerics import float_down
 from ..results import Status
+from .interval import interval_upper_bounds
 from .lp import EPS
 from .parallel import StageJob, StagePool, correlated_upper_bounds, solve_stage_jobs
 from .payoff import exact_value, payoff_vector
@@ -131,9 +132,9 @@ class StageCache:
     hits, solves, nodes
         Stages answered by the store (or by a solve of the same batch), stages solved, and their
         branch-and-bound nodes.
-    moved, correlated
+    moved, correlated, intervals
         Stages answered by the certificate of the stage last certified at their position, moved,
-        and by the correlated bound (see the module docstring).
+        by the correlated bound, and by the batched interval bisection (see the module docstring).
     seed
         The integer from which every stage solve's random starts are seeded.
     """
@@ -150,6 +151,7 @@ class StageCache:
         self.batches = 0
         self.moved = 0
         self.correlated = 0
+        self.intervals = 0
         # per batch position: the last stage certified there and its proven upper bound
         self._last: list[tuple[NDArray[np.float64], float]] = []
 
@@ -178,6 +180,7 @@ class StageCache:
         stages = [self._normalize(Q, tol, repeat_tol) for Q in Qs]
         moved = self._moved(Qs, stages, current)
         moved.update(self._correlated(Qs, stages, current, moved))
+        moved.update(self._intervals(Qs, stages, current, moved))
         # the store is consulted in state order; misses are grouped by key (first state first)
         groups: dict[StoreKey, list[int]] = {}
         found: dict[StoreKey, StoreEntry | None] = {}
@@ -234,6 +237,28 @@ class StageCache:
             if upper - float(ex) <= st.alpha * st.need:
                 self.correlated += 1
                 out[s] = StageOutcome(float_down(ex), max(upper, float_down(ex)), tuple(current[s]), ex,
+                                      Status.OPTIMAL)
+        return out
+
+    def _intervals(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
+                   current: Sequence[ExactStrategies] | None, skip: dict[int, StageOutcome]
+                   ) -> dict[int, StageOutcome]:
+        """The positions certified by the batched interval bisection (a team of two, one with two actions)."""
+        todo = [s for s, st in enumerate(stages) if st.key is not None and s not in skip]
+        if current is None or not todo or len(self.dims) != 2 or 2 not in self.dims:
+            return {}
+        Qt = np.stack([stages[s].Qt for s in todo])
+        values = np.array([_payoff_float(stages[s].Qt, current[s]) for s in todo])
+        tols = np.array([stages[s].alpha * stages[s].need for s in todo])
+        upper, closed = interval_upper_bounds(Qt, list(self.dims).index(2), values + 0.5 * tols)
+        out: dict[int, StageOutcome] = {}
+        for s, up, ok in zip(todo, upper.tolist(), closed.tolist(), strict=True):
+            if not ok:
+                continue
+            ex = exact_value(stages[s].Qt, current[s])
+            if up - float(ex) <= stages[s].alpha * stages[s].need:
+                self.intervals += 1
+                out[s] = StageOutcome(float_down(ex), max(up, float_down(ex)), tuple(current[s]), ex,
                                       Status.OPTIMAL)
         return out
 
