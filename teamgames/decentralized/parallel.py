@@ -143,15 +143,19 @@ def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
 
     Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
     ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is the
-    stage LP's (:func:`teamgames.matrix_game.solve_matrix_games`, all states at once).  The float
-    product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums to one
-    within ``B eps``, so the margin below makes each bound hold for the exact distribution ``y``.
-    The bound never exceeds ``max Q``.
+    stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
+    once; where it does not finish, the uniform mix, a looser bound that is just as sound).  The
+    float product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums
+    to one within ``B eps``, so the margin below makes each bound hold for the exact distribution
+    ``y``.  The bound never exceeds ``max Q``.
     """
-    from ..matrix_game import solve_matrix_games
+    from ..matrix_game import simplex_batch
 
-    y = np.clip(np.asarray(solve_matrix_games(Q).adversary, dtype=np.float64), 0.0, None)
-    y = y / y.sum(axis=1, keepdims=True)
+    _, y, finished = simplex_batch(Q)
+    y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
+    total = y.sum(axis=1, keepdims=True)
+    ok = finished[:, None] & np.isfinite(total) & (total > 0)
+    y = np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
     B = Q.shape[2]
     scale = np.maximum(np.abs(Q).max(axis=(1, 2)), 1e-300)
     upper = np.einsum("sjb,sb->sj", Q, y).max(axis=1) + 4 * (2 * B + 4) * EPS * scale

@@ -25,6 +25,7 @@ one unless it is handed one (e.g. to share stage solves across the discounts of 
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -106,13 +107,27 @@ class StageStore:
 
 @dataclass(frozen=True, eq=False)
 class StageOutcome:
-    """A certified stage of the stochastic solver: ``lower <= val(Q) <= upper``."""
+    """A certified stage of the stochastic solver: ``lower <= val(Q) <= upper``.
 
-    lower: float
+    ``upper`` is proven; ``exact_lower`` (the exact value of ``strategies`` on the stage ``Qt``) and
+    ``lower`` (it rounded down) are evaluated in rationals when first read: the stochastic solver
+    needs only ``upper`` and the strategies (its lower bound is the evaluated policy).
+    """
+
     upper: float
     strategies: ExactStrategies
-    exact_lower: Fraction
     status: Status
+    Qt: NDArray[np.float64]
+
+    @functools.cached_property
+    def exact_lower(self) -> Fraction:
+        """``min_b g_b(strategies)`` on ``Qt``, exactly."""
+        return exact_value(self.Qt, self.strategies)
+
+    @functools.cached_property
+    def lower(self) -> float:
+        """:attr:`exact_lower` rounded down."""
+        return float_down(self.exact_lower)
 
 
 class OutOfTime(Exception):
@@ -228,16 +243,9 @@ class StageCache:
         if current is None or not todo:
             return {}
         bounds = correlated_upper_bounds(np.stack([np.asarray(Qs[s], dtype=np.float64) for s in todo]))
-        out: dict[int, StageOutcome] = {}
-        for s, upper in zip(todo, bounds.tolist(), strict=True):
-            st = stages[s]
-            if upper - float(_payoff_float(st.Qt, current[s])) > st.alpha * st.need:
-                continue
-            ex = exact_value(st.Qt, current[s])
-            if upper - float(ex) <= st.alpha * st.need:
-                self.correlated += 1
-                out[s] = StageOutcome(float_down(ex), max(upper, float_down(ex)), tuple(current[s]), ex,
-                                      Status.OPTIMAL)
+        out = {s: o for s, upper in zip(todo, bounds.tolist(), strict=True)
+               if (o := _accept(stages[s], upper, current[s])) is not None}
+        self.correlated += len(out)
         return out
 
     def _intervals(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
@@ -251,15 +259,9 @@ class StageCache:
         values = np.array([_payoff_float(stages[s].Qt, current[s]) for s in todo])
         tols = np.array([stages[s].alpha * stages[s].need for s in todo])
         upper, closed = interval_upper_bounds(Qt, list(self.dims).index(2), values + 0.5 * tols)
-        out: dict[int, StageOutcome] = {}
-        for s, up, ok in zip(todo, upper.tolist(), closed.tolist(), strict=True):
-            if not ok:
-                continue
-            ex = exact_value(stages[s].Qt, current[s])
-            if up - float(ex) <= stages[s].alpha * stages[s].need:
-                self.intervals += 1
-                out[s] = StageOutcome(float_down(ex), max(up, float_down(ex)), tuple(current[s]), ex,
-                                      Status.OPTIMAL)
+        out = {s: o for s, up, ok in zip(todo, upper.tolist(), closed.tolist(), strict=True)
+               if ok and (o := _accept(stages[s], up, current[s])) is not None}
+        self.intervals += len(out)
         return out
 
     def _moved(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
@@ -276,16 +278,11 @@ class StageCache:
             shift = float((Q - Q_old).max()) + 2 * EPS * float((np.abs(Q) + np.abs(Q_old)).max())
             upper = U_old + shift
             upper += 4 * EPS * (abs(U_old) + abs(shift) + abs(upper))
-            if upper - float(Q.max()) > 0:  # never looser than the trivial bound max Q
-                upper = float(Q.max())
-            cheap = float(_payoff_float(st.Qt, current[s]))
-            if upper - cheap > st.alpha * st.need:
-                continue
-            ex = exact_value(st.Qt, current[s])
-            if upper - float(ex) <= st.alpha * st.need:
-                self.moved += 1
-                out[s] = StageOutcome(float_down(ex), max(upper, float_down(ex)), tuple(current[s]), ex,
-                                      Status.OPTIMAL)
+            upper = min(upper, float(Q.max()))  # never looser than the trivial bound max Q
+            accepted = _accept(st, upper, current[s])
+            if accepted is not None:
+                out[s] = accepted
+        self.moved += len(out)
         return out
 
     def _normalize(self, Q: NDArray[np.float64], tol: float, repeat_tol: float) -> _Normalized:
@@ -304,13 +301,11 @@ class StageCache:
         """Map a normalized certificate back onto the stage (a constant stage needs none)."""
         if answer is None:  # a constant stage: uniform play attains its value
             xs = tuple(tuple([Fraction(1, m)] * m) for m in self.dims)
-            ex = exact_value(st.Qt, xs)
-            return StageOutcome(float_down(ex), float(st.Qt.max()), xs, ex, Status.OPTIMAL)
+            return StageOutcome(float(st.Qt.max()), xs, Status.OPTIMAL, st.Qt)
         upper_n, xs, status = answer
-        ex = exact_value(st.Qt, xs)
         upper = st.alpha * upper_n + st.beta + st.err
         upper += 4 * EPS * (abs(st.alpha * upper_n) + abs(st.beta) + abs(upper))
-        return StageOutcome(float_down(ex), upper, xs, ex, status)
+        return StageOutcome(upper, xs, status, st.Qt)
 
 
 @dataclass(frozen=True, eq=False)
@@ -327,8 +322,18 @@ class _Normalized:
 
 
 def _payoff_float(Qt: NDArray[np.float64], xs: ExactStrategies) -> float:
-    """``min_b g_b(xs)`` in floats: a screen before the exact evaluation."""
+    """``min_b g_b(xs)`` in floats."""
     return float(payoff_vector(Qt, [np.array([float(p) for p in x]) for x in xs]).min())
+
+
+def _accept(st: _Normalized, upper: float, xs: ExactStrategies) -> StageOutcome | None:
+    """``(upper, xs)`` as the stage's certificate when ``xs`` scores within the stage's tolerance of
+    the proven ``upper`` (the float value less a bound on its rounding error), else None."""
+    J = int(np.prod(st.Qt.shape[:-1]))
+    value = _payoff_float(st.Qt, xs) - 4 * (J + 2) * EPS * float(np.abs(st.Qt).max())
+    if upper - value > st.alpha * st.need:
+        return None
+    return StageOutcome(upper, tuple(xs), Status.OPTIMAL, st.Qt)
 
 
 def _seed_of(rng: RngLike) -> int:
