@@ -23,8 +23,12 @@ clock; SCIP has a time limit (``--scip-time-limit``, 300 s by default).
    onto the simplices) so both lower bounds mean the same thing.  Medians over the seeds.
 2. **The chain game** m = 3, n = 4, k = 5, gamma = 9/10: the whole certified decentralized solve.
 3. **Stochastic games**: :func:`teamgames.random_game` with 200, 1,000 and 5,000 states (team [2, 3],
-   adversary 3, 3 successors per row, gamma = 0.9), the whole certified solve serially and with
-   ``--workers`` local processes (``n_jobs``), whose result must be identical.
+   adversary 3, 3 successors per row, gamma = 0.9), the whole certified solve at ``--tol`` (default
+   ``1e-6``, the gap of the 1,000-state floor) serially and with ``--workers`` local processes
+   (``n_jobs``), whose result must be identical.  The floors' runs::
+
+       python bench/bench_decentralized.py --parts stochastic --states 1000 --seeds 3 --workers 1
+       python bench/bench_decentralized.py --parts stochastic --states 5000 --seeds 3 --workers 2
 """
 
 from __future__ import annotations
