@@ -40,7 +40,7 @@ __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_m
 #: Points of the grid over ``p``, grid peaks refined, and golden-section steps for each.
 _GRID = 65
 _PEAKS = 3
-_GOLDEN_STEPS = 36
+_GOLDEN_STEPS = 46
 _LOCAL_ROUNDS = 10
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
