@@ -55,6 +55,7 @@ class _Evaluated:
     lower: NDArray[np.float64]
     exact_values: tuple[Fraction, ...] | None
     exact: Fraction | None
+    best_response: NDArray[np.int64] | None = None
 
 
 def _product_policy(strategies: list[list[tuple[Fraction, ...]]]) -> ProductPolicy:
@@ -80,17 +81,22 @@ def _q_rounding_error(game: TeamGame, V: NDArray[np.float64]) -> NDArray[np.floa
     return 4.0 * (nnz + 4) * EPS * mag.reshape(game.n_states, -1).max(axis=1)
 
 
-def _evaluate(game: TeamGame, policy: ProductPolicy, use_exact: bool) -> _Evaluated:
-    """Certified per-state lower bounds: the policy's worst-case value (exact when possible)."""
+def _evaluate(game: TeamGame, policy: ProductPolicy, use_exact: bool,
+              start: NDArray[np.int64] | None = None) -> _Evaluated:
+    """Certified per-state lower bounds: the policy's worst-case value (exact when possible).
+
+    ``start`` warm-starts the adversary's policy iteration (the best response to the previous
+    sweep's policy, which differs from the new one in a few states late in a solve).
+    """
     from ..evaluate import worst_case_value
 
-    wc = worst_case_value(game, policy, exact=use_exact)
+    wc = worst_case_value(game, policy, exact=use_exact, start=start)
     if use_exact and wc.exact_values is not None:
         return _Evaluated(policy, np.array([float_down(v) for v in wc.exact_values]),
-                          tuple(wc.exact_values), wc.exact)
+                          tuple(wc.exact_values), wc.exact, wc.best_response)
     scale = float(np.abs(wc.values).max()) if wc.values.size else 0.0
     margin = wc.error_bound + 64 * EPS * max(1.0, scale) * game.n_states
-    return _Evaluated(policy, wc.values - margin, None, None)
+    return _Evaluated(policy, wc.values - margin, None, None, wc.best_response)
 
 
 @dataclass
@@ -241,8 +247,7 @@ class _PolicyIteration:
         if run.certify:
             self._certify_bound(U)
         previous = run.current.lower
-        run.current = _evaluate(game, _product_policy(new_x),
-                                self.use_exact)
+        run.current = _evaluate(game, _product_policy(new_x), self.use_exact, run.current.best_response)
         improvement = max(0.0, float(np.max(run.current.lower - previous)))
         self._next_point(ys, improvement)
         p0 = game.initial

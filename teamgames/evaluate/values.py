@@ -139,7 +139,8 @@ def _reward_bound(game: TeamGame) -> float:
 
 # ---------------------------------------------------------------------------- public API
 def worst_case_value(game: TeamGame, team_policy: TeamPolicy, *, exact: bool = False,
-                     tol: float | None = None, max_iter: int = 10_000) -> WorstCaseResult:
+                     tol: float | None = None, max_iter: int = 10_000,
+                     start: NDArray[np.int64] | None = None) -> WorstCaseResult:
     """The worst-case value of a stationary team policy: the adversary's optimal best response.
 
     Parameters
@@ -159,6 +160,9 @@ def worst_case_value(game: TeamGame, team_policy: TeamPolicy, *, exact: bool = F
         at rounding level, so this only fails on numerically broken input.
     max_iter
         Safety cap on policy-iteration steps (never reached in practice).
+    start
+        Optional adversary actions ``(S,)`` to start its policy iteration from (e.g. the best
+        response to a nearby team policy); the result is certified the same way from any start.
 
     Returns
     -------
@@ -185,7 +189,7 @@ def worst_case_value(game: TeamGame, team_policy: TeamPolicy, *, exact: bool = F
     if exact:
         require_exact(game, "the team policy", team_policy.is_exact)
     r, P = adversary_mdp(game, pi)
-    V, pol, iters, residual = solve_mdp(r, P, game.discount, sense="min", max_iter=max_iter,
+    V, pol, iters, residual = solve_mdp(r, P, game.discount, sense="min", max_iter=max_iter, start=start,
                                         mixed_terms=game.n_joint + len(game.team_actions) + 2,
                                         reward_bound=_reward_bound(game))
     bound = error_bound(residual, game.discount, game.n_states)
