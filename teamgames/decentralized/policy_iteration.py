@@ -191,10 +191,14 @@ class _PolicyIteration:
                         ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
         """The uncertified step of every state, in blocks of states improved at once
         (:func:`.improve.improve_batch`); the blocks are the same whatever the workers, so the
-        answers are too, and two or more blocks go to the workers."""
+        answers are too, and they go to the workers (when there are any)."""
         S = Qt.shape[0]
-        jobs = [ImproveBlockJob(Qt[lo:lo + _BLOCK], tuple(m[lo:lo + _BLOCK] for m in margs), self.stage_target,
-                                self.accelerate, self.use_exact) for lo in range(0, S, _BLOCK)]
+        # at least two blocks (a sweep can use two workers), else blocks of at most _BLOCK states;
+        # the split depends on the number of states only
+        n_blocks = max(min(2, S), -(-S // _BLOCK))
+        size = -(-S // n_blocks)
+        jobs = [ImproveBlockJob(Qt[lo:lo + size], tuple(m[lo:lo + size] for m in margs), self.stage_target,
+                                self.accelerate, self.use_exact) for lo in range(0, S, size)]
         answers = [a for block in self.pool.run(improve_block_jobs, jobs, min_batch=2) for a in block]
         ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
                        for a in answers])
