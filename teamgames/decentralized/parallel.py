@@ -316,10 +316,11 @@ class StagePool:
         return self.run(solve_stage_jobs, jobs)
 
     def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job], *,
-            min_batch: int | None = None) -> list[_Answer]:
+            units: int | None = None) -> list[_Answer]:
         """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch has fewer
-        than ``min_batch`` jobs (default :attr:`Workers.min_batch`)."""
-        if self.workers.serial or len(jobs) < (self.workers.min_batch if min_batch is None else min_batch):
+        than :attr:`Workers.min_batch` units of work (``units``, default: one per job; a job that
+        is a block of states counts its states)."""
+        if self.workers.serial or (len(jobs) if units is None else units) < self.workers.min_batch:
             return fn(jobs)
         self.dispatched += len(jobs)
         if self._client is not None:

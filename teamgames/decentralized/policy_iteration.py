@@ -191,7 +191,8 @@ class _PolicyIteration:
                         ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
         """The uncertified step of every state, in blocks of states improved at once
         (:func:`.improve.improve_batch`); the blocks are the same whatever the workers, so the
-        answers are too, and they go to the workers (when there are any)."""
+        answers are too; they go to the workers when the game has at least
+        :attr:`~.parallel.Workers.min_batch` states."""
         S = Qt.shape[0]
         # at least two blocks (a sweep can use two workers), else blocks of at most _BLOCK states;
         # the split depends on the number of states only
@@ -199,7 +200,7 @@ class _PolicyIteration:
         size = -(-S // n_blocks)
         jobs = [ImproveBlockJob(Qt[lo:lo + size], tuple(m[lo:lo + size] for m in margs), self.stage_target,
                                 self.accelerate, self.use_exact) for lo in range(0, S, size)]
-        answers = [a for block in self.pool.run(improve_block_jobs, jobs, min_batch=2) for a in block]
+        answers = [a for block in self.pool.run(improve_block_jobs, jobs, units=S) for a in block]
         ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
                        for a in answers])
         return [a.strategies for a in answers], ys
