@@ -34,6 +34,11 @@ from .protocol import NodeBound
 __all__ = ["VertexRelaxation"]
 
 _INF = math.inf
+# stages whose boxes can have more vertex profiles than this solve the vertex game of a box with
+# that many profiles (ranked by the parent's multipliers) and add the violated ones, for at most
+# _GENERATION_ROUNDS rounds: the LPs' time grows with their columns (3 x 4 boxes: up to 1,728)
+_RESTRICTED_COLUMNS = 320
+_GENERATION_ROUNDS = 4
 
 
 class VertexRelaxation:
@@ -131,8 +136,14 @@ class VertexRelaxation:
         return Vs, np.ascontiguousarray(np.moveaxis(G, 0, -1).reshape(-1, self.B))
 
     def size(self) -> int:
-        """An upper bound on the number of vertex profiles of any box (before deduplication)."""
-        return math.prod(self._patterns[m][0].shape[0] if m > 1 else 1 for m in self.dims)
+        """An upper bound on the number of vertex profiles of any box.
+
+        A vertex of ``{x : l <= x <= u, sum x = 1}`` lies on an edge of the box ``[l, u]`` that the
+        hyperplane ``sum x = 1`` cuts, and a hyperplane cuts at most ``ceil(m/2) C(m, floor(m/2))``
+        edges of an ``m``-cube (O'Neil 1971; a box is combinatorially a cube): 6 for ``m = 3``, 12
+        for ``m = 4``, where the ``m 2^(m-1)`` patterns of :meth:`vertices` number 12 and 32.
+        """
+        return math.prod(-(-m // 2) * math.comb(m, m // 2) if m > 1 else 1 for m in self.dims)
 
     def bound(self, G: NDArray[np.float64], lam: NDArray[np.float64]) -> float:
         """The rounding-safe bound ``max_k sum_b lambda_b G[k, b]`` for any nonnegative ``lam``."""
@@ -226,11 +237,53 @@ class VertexRelaxation:
             quick = self.bound(G, np.asarray(hint, dtype=np.float64))
             if quick <= level:
                 return NodeBound(quick, None, hint)
-        res_v = self.solve(lp, G)
+        if hint is not None and G.shape[0] > _RESTRICTED_COLUMNS and self.size() > _RESTRICTED_COLUMNS:
+            res_v = self.solve_by_columns(lp, G, np.asarray(hint, dtype=np.float64))
+        else:
+            res_v = self.solve(lp, G)
         if res_v is None:
             return None
         mu, lam, bnd = res_v
         return NodeBound(bnd, self.joint(Vs, mu), lam)
+
+    def solve_by_columns(self, lp: LPKernel, G: NDArray[np.float64], lam0: NDArray[np.float64]
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        """The vertex game by column generation: :meth:`solve` on the profiles scoring best against
+        ``lam0`` (the parent's multipliers), then again with the profiles that beat the restricted
+        optimum's multipliers added, until none does (at most ``_GENERATION_ROUNDS`` rounds).
+
+        The bound is :meth:`bound` over *every* profile, so it is sound after any round; when no
+        profile outside the restricted game beats its multipliers, they are optimal for the whole
+        game too (the restricted optimum satisfies the whole game's optimality conditions).
+        """
+        K = G.shape[0]
+        cols = np.sort(np.argpartition(-(G @ np.clip(lam0, 0.0, None)), _RESTRICTED_COLUMNS)[:_RESTRICTED_COLUMNS])
+        res = None
+        solved = cols
+        for _ in range(_GENERATION_ROUNDS):
+            res = self.solve(lp, G[cols])
+            if res is None:
+                return self.solve(lp, G)
+            solved = cols  # the profiles of the game just solved (cols may grow below)
+            mu_c, lam, _ = res
+            score = G @ (lam / max(float(lam.sum()), 1e-300))
+            inside = float(score[cols].max())
+            outside = np.setdiff1d(np.flatnonzero(score > inside + 1e-13), cols)
+            if outside.size == 0:
+                break
+            if cols.size + outside.size >= K:
+                return self.solve(lp, G)
+            keep = outside[np.argsort(-score[outside])[:_RESTRICTED_COLUMNS]]
+            cols = np.union1d(cols, keep)
+        assert res is not None
+        mu_c, lam, _ = res
+        mu = np.zeros(K)
+        mu[solved] = mu_c
+        bound = self.bound(G, lam)
+        if not math.isfinite(bound):
+            lp.failures += 1
+            return None
+        return mu, lam, bound
 
     def tighten(self, lp: LPKernel, lows: Sequence[NDArray[np.float64]],
                 ups: Sequence[NDArray[np.float64]], level: float) -> Tightened:
