@@ -193,9 +193,12 @@ class StageCache:
         """
         self.batches += 1
         stages = [self._normalize(Q, tol, repeat_tol) for Q in Qs]
-        moved = self._moved(Qs, stages, current)
-        moved.update(self._correlated(Qs, stages, current, moved))
-        moved.update(self._intervals(Qs, stages, current, moved))
+        values = (None if current is None else  # the current strategies' float values, once
+                  [_payoff_float(st.Qt, current[s]) if st.key is not None else math.nan
+                   for s, st in enumerate(stages)])
+        moved = self._moved(Qs, stages, current, values)
+        moved.update(self._correlated(Qs, stages, current, values, moved))
+        moved.update(self._intervals(stages, current, values, moved))
         # the store is consulted in state order; misses are grouped by key (first state first)
         groups: dict[StoreKey, list[int]] = {}
         found: dict[StoreKey, StoreEntry | None] = {}
@@ -236,38 +239,37 @@ class StageCache:
         return out
 
     def _correlated(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
-                    current: Sequence[ExactStrategies] | None, skip: dict[int, StageOutcome]
-                    ) -> dict[int, StageOutcome]:
+                    current: Sequence[ExactStrategies] | None, values: list[float] | None,
+                    skip: dict[int, StageOutcome]) -> dict[int, StageOutcome]:
         """The positions whose correlated bound the current strategies meet, with their outcomes."""
         todo = [s for s, st in enumerate(stages) if st.key is not None and s not in skip]
-        if current is None or not todo:
+        if current is None or values is None or not todo:
             return {}
         bounds = correlated_upper_bounds(np.stack([np.asarray(Qs[s], dtype=np.float64) for s in todo]))
         out = {s: o for s, upper in zip(todo, bounds.tolist(), strict=True)
-               if (o := _accept(stages[s], upper, current[s])) is not None}
+               if (o := _accept(stages[s], upper, current[s], values[s])) is not None}
         self.correlated += len(out)
         return out
 
-    def _intervals(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
-                   current: Sequence[ExactStrategies] | None, skip: dict[int, StageOutcome]
-                   ) -> dict[int, StageOutcome]:
+    def _intervals(self, stages: Sequence[_Normalized], current: Sequence[ExactStrategies] | None,
+                   values: list[float] | None, skip: dict[int, StageOutcome]) -> dict[int, StageOutcome]:
         """The positions certified by the batched interval bisection (a team of two, one with two actions)."""
         todo = [s for s, st in enumerate(stages) if st.key is not None and s not in skip]
-        if current is None or not todo or len(self.dims) != 2 or 2 not in self.dims:
+        if current is None or values is None or not todo or len(self.dims) != 2 or 2 not in self.dims:
             return {}
         Qt = np.stack([stages[s].Qt for s in todo])
-        values = np.array([_payoff_float(stages[s].Qt, current[s]) for s in todo])
-        tols = np.array([stages[s].alpha * stages[s].need for s in todo])
-        upper, closed = interval_upper_bounds(Qt, list(self.dims).index(2), values + 0.5 * tols)
+        level = np.array([values[s] + 0.5 * stages[s].alpha * stages[s].need for s in todo])
+        upper, closed = interval_upper_bounds(Qt, list(self.dims).index(2), level)
         out = {s: o for s, up, ok in zip(todo, upper.tolist(), closed.tolist(), strict=True)
-               if ok and (o := _accept(stages[s], up, current[s])) is not None}
+               if ok and (o := _accept(stages[s], up, current[s], values[s])) is not None}
         self.intervals += len(out)
         return out
 
     def _moved(self, Qs: Sequence[NDArray[np.float64]], stages: Sequence[_Normalized],
-               current: Sequence[ExactStrategies] | None) -> dict[int, StageOutcome]:
+               current: Sequence[ExactStrategies] | None, values: list[float] | None
+               ) -> dict[int, StageOutcome]:
         """The positions answered by their moved certificate, with their outcomes."""
-        if current is None or len(self._last) != len(Qs):
+        if current is None or values is None or len(self._last) != len(Qs):
             return {}
         out: dict[int, StageOutcome] = {}
         for s, (Q, st) in enumerate(zip(Qs, stages, strict=True)):
@@ -279,7 +281,7 @@ class StageCache:
             upper = U_old + shift
             upper += 4 * EPS * (abs(U_old) + abs(shift) + abs(upper))
             upper = min(upper, float(Q.max()))  # never looser than the trivial bound max Q
-            accepted = _accept(st, upper, current[s])
+            accepted = _accept(st, upper, current[s], values[s])
             if accepted is not None:
                 out[s] = accepted
         self.moved += len(out)
@@ -326,11 +328,11 @@ def _payoff_float(Qt: NDArray[np.float64], xs: ExactStrategies) -> float:
     return float(payoff_vector(Qt, [np.array([float(p) for p in x]) for x in xs]).min())
 
 
-def _accept(st: _Normalized, upper: float, xs: ExactStrategies) -> StageOutcome | None:
-    """``(upper, xs)`` as the stage's certificate when ``xs`` scores within the stage's tolerance of
-    the proven ``upper`` (the float value less a bound on its rounding error), else None."""
+def _accept(st: _Normalized, upper: float, xs: ExactStrategies, value: float) -> StageOutcome | None:
+    """``(upper, xs)`` as the stage's certificate when ``xs`` (of float value ``value``) scores within
+    the stage's tolerance of the proven ``upper`` (less a bound on that value's rounding), else None."""
     J = int(np.prod(st.Qt.shape[:-1]))
-    value = _payoff_float(st.Qt, xs) - 4 * (J + 2) * EPS * float(np.abs(st.Qt).max())
+    value -= 4 * (J + 2) * EPS * float(np.abs(st.Qt).max())
     if upper - value > st.alpha * st.need:
         return None
     return StageOutcome(upper, tuple(xs), Status.OPTIMAL, st.Qt)
