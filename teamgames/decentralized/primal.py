@@ -228,21 +228,16 @@ def binary_distribution(x: NDArray[np.float64]) -> tuple[Fraction, ...]:
 
 def improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]], tol: float, *,
                   exact: bool = True) -> ExactStrategies:
-    """Exact strategies at least as good as ``incumbent`` on ``Qt`` (best responses, SLSQP polish).
+    """Exact strategies at least as good as ``incumbent`` on ``Qt`` (alternating best responses).
 
     The policy-improvement step of an uncertified sweep: starting at the current policy's
-    strategies, the value never decreases, which is all policy iteration needs.  Alternating best
-    responses stall where no single member gains; the polish then follows the ridge where several
-    adversary actions tie (:meth:`Primal.polish`), so the step is a local maximum, not a stall.
-    ``exact`` rounds to small denominators unless that costs a visible part of ``tol`` (exact
-    evaluation of policies with binary-fraction probabilities is slow on rational games); without
-    it the floats' own binary values are kept, with no exact evaluation (float games).
+    strategies, the value never decreases, which is all policy iteration needs.  ``exact`` rounds
+    to small denominators unless that costs a visible part of ``tol`` (exact evaluation of
+    policies with binary-fraction probabilities is slow on rational games); without it the floats'
+    own binary values are kept, with no exact evaluation (float games).
     """
     primal = Primal(Qt)
     primal.local_search([np.asarray(x, dtype=np.float64) for x in incumbent], rounds=10)
-    if primal.best is not None:
-        primal.polish(primal.best)
-        primal.local_search(primal.best, rounds=3)
     best = primal.best if primal.best is not None else list(incumbent)
     if exact:
         xs, _ = exact_strategies(Qt, best, 10**6, tol)
