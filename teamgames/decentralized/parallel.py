@@ -28,11 +28,13 @@ from numpy.typing import NDArray
 from ..errors import FormatError, SolverError
 from ..results import Status
 from ..workers import check_jobs, check_scheduler_address, connect_scheduler
+from .lp import EPS
 from .primal import ExactStrategies, adversary_mix, improve_stage
 from .stage import solve_stage_decentralized
 
-__all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "StagePool",
-           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs"]
+__all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
+           "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
+           "correlated_upper_bounds"]
 
 _Job = TypeVar("_Job")
 _Answer = TypeVar("_Answer")
@@ -120,8 +122,13 @@ class StageAnswer:
 
 
 def solve_stage_job(job: StageJob) -> StageAnswer:
-    """Solve one job with :func:`~teamgames.decentralized.solve_stage_decentralized`."""
-    # past the deadline a solve still returns its root certificate (a tiny limit, never none)
+    """Solve one job with :func:`~teamgames.decentralized.solve_stage_decentralized`.
+
+    A job that starts past its (opt-in) deadline is answered without a search: the correlated
+    bound (:func:`_correlated_answer`) and the incumbent.
+    """
+    if job.deadline is not None and time.time() >= job.deadline:
+        return _correlated_answer(job)
     limit = None if job.deadline is None else max(job.deadline - time.time(), 1e-3)
     sol = solve_stage_decentralized(job.normalized, job.dims, tol=job.tol, time_limit=limit,
                                     max_nodes=job.max_nodes, incumbent=list(job.incumbent),
@@ -129,6 +136,43 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     if sol.exact_strategies is None:  # pragma: no cover - always set by the stage solver
         raise SolverError("decentralized stage: no exact strategies returned")
     return StageAnswer(sol.upper, max(sol.gap, 0.0), sol.exact_strategies, Status(sol.status), int(sol.nodes))
+
+
+def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Proven upper bounds on ``val_dec(Q[s])`` for stages ``Q`` of shape ``(S, J, B)``: the correlated bound.
+
+    Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
+    ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is the
+    stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
+    once; where it does not finish, the uniform mix, a looser bound that is just as sound).  The
+    float product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums
+    to one within ``B eps``, so the margin below makes each bound hold for the exact distribution
+    ``y``.  The bound never exceeds ``max Q``.
+    """
+    from ..matrix_game import simplex_batch
+
+    _, y, finished = simplex_batch(Q)
+    y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
+    total = y.sum(axis=1, keepdims=True)
+    ok = finished[:, None] & np.isfinite(total) & (total > 0)
+    y = np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
+    B = Q.shape[2]
+    scale = np.maximum(np.abs(Q).max(axis=(1, 2)), 1e-300)
+    upper = np.einsum("sjb,sb->sj", Q, y).max(axis=1) + 4 * (2 * B + 4) * EPS * scale
+    return np.minimum(upper, Q.max(axis=(1, 2)))
+
+
+def _correlated_answer(job: StageJob) -> StageAnswer:
+    """The incumbent and the correlated stage bound (:func:`correlated_upper_bounds`), no search."""
+    from .payoff import exact_value
+    from .primal import binary_distribution
+
+    Qn = job.normalized
+    upper = float(correlated_upper_bounds(Qn[None])[0])
+    xs = tuple(binary_distribution(x) for x in job.incumbent)
+    lower = float(exact_value(Qn.reshape(*job.dims, Qn.shape[1]), xs))
+    upper = max(upper, lower)
+    return StageAnswer(upper, max(upper - lower, 0.0), xs, Status.TIME_LIMIT, 0)
 
 
 def solve_stage_jobs(jobs: Sequence[StageJob]) -> list[StageAnswer]:
@@ -149,13 +193,19 @@ def solve_stage_jobs(jobs: Sequence[StageJob]) -> list[StageAnswer]:
 class ImproveJob:
     """One stage of an uncertified sweep: improve ``incumbent`` on ``stage`` (shape ``(m_1, .., m_T, B)``).
 
-    ``mix`` asks for the adversary's stage mix at the improved strategies as well (Newton points).
+    ``mix`` asks for the adversary's stage mix at the improved strategies as well (Newton points);
+    ``exact`` for strategies with small denominators, chosen by their exact value (rational games,
+    whose policies are evaluated in rationals), else the floats' own binary values.  Past the
+    opt-in ``deadline`` (``time.time()``) the incumbent is kept as it is (an improvement step
+    only needs not to lose value).
     """
 
     stage: NDArray[np.float64]
     incumbent: tuple[NDArray[np.float64], ...]
     tol: float
     mix: bool
+    exact: bool = True
+    deadline: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,12 +220,57 @@ def improve_stage_jobs(jobs: Sequence[ImproveJob]) -> list[ImproveAnswer]:
     """:func:`~.primal.improve_stage` (and :func:`~.primal.adversary_mix`) of each job, BLAS on one thread."""
     from threadpoolctl import threadpool_limits
 
+    from ..exact import rationalize_distribution
+    from .primal import binary_distribution
+
     out = []
     with threadpool_limits(limits=1, user_api="blas"):
         for job in jobs:
-            xs = improve_stage(job.stage, list(job.incumbent), job.tol)
+            if job.deadline is not None and time.time() >= job.deadline:
+                keep = (tuple(tuple(rationalize_distribution(x)) for x in job.incumbent) if job.exact
+                        else tuple(binary_distribution(x) for x in job.incumbent))
+                out.append(ImproveAnswer(keep, None))
+                continue
+            xs = improve_stage(job.stage, list(job.incumbent), job.tol, exact=job.exact)
             y = adversary_mix(job.stage, [np.array([float(p) for p in x]) for x in xs]) if job.mix else None
             out.append(ImproveAnswer(xs, y))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class ImproveBlockJob:
+    """A block of states of an uncertified sweep, improved at once (:func:`~.improve.improve_batch`).
+
+    ``stages`` has shape ``(n, m_1, .., m_T, B)``, ``incumbents`` one ``(n, m_i)`` array per
+    member; ``exact`` asks for small-denominator strategies chosen by their exact value (rational
+    games), else the floats' own binary values; ``tol`` is the tolerance of that choice.
+    """
+
+    stages: NDArray[np.float64]
+    incumbents: tuple[NDArray[np.float64], ...]
+    tol: float
+    mix: bool
+    exact: bool
+
+
+def improve_block_jobs(jobs: Sequence[ImproveBlockJob]) -> list[tuple[ImproveAnswer, ...]]:
+    """Per block, its states' exact strategies and (when asked) the adversary's mixes, in order."""
+    from threadpoolctl import threadpool_limits
+
+    from .improve import improve_batch
+    from .primal import binary_distribution, exact_strategies
+
+    out = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for job in jobs:
+            res = improve_batch(job.stages, job.incumbents, mixes=job.mix)
+            block = []
+            for s in range(job.stages.shape[0]):
+                xs = [x[s] for x in res.strategies]
+                exact = (exact_strategies(job.stages[s], xs, 10**6, job.tol)[0] if job.exact
+                         else tuple(binary_distribution(x) for x in xs))
+                block.append(ImproveAnswer(exact, res.mixes[s] if job.mix else None))
+            out.append(tuple(block))
     return out
 
 
@@ -220,9 +315,12 @@ class StagePool:
         """The answers of certified stage ``jobs``, in order (:func:`solve_stage_jobs`)."""
         return self.run(solve_stage_jobs, jobs)
 
-    def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job]) -> list[_Answer]:
-        """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch is small."""
-        if self.workers.serial or len(jobs) < self.workers.min_batch:
+    def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job], *,
+            units: int | None = None) -> list[_Answer]:
+        """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch has fewer
+        than :attr:`Workers.min_batch` units of work (``units``, default: one per job; a job that
+        is a block of states counts its states)."""
+        if self.workers.serial or (len(jobs) if units is None else units) < self.workers.min_batch:
             return fn(jobs)
         self.dispatched += len(jobs)
         if self._client is not None:

@@ -2,9 +2,14 @@
 
 :func:`solve_decentralized` finds an optimal stationary product policy and certifies its value
 (the derivation of the bounds is in :mod:`teamgames.decentralized`).  Cheap sweeps first: in every
-state the current strategies are improved by alternating best responses at ``Q_{V_k}``; when that
-stalls, certified sweeps solve every stage globally (:class:`.store.StageCache`), and their upper
-bounds ``U`` give ``V*(s) <= U(s) + gamma delta / (1 - gamma)``, ``delta = max_s (U(s) - V(s))^+``.
+state the current strategies are improved at ``Q_{V_k}`` (for a team of two with a two-action
+member, every state at once by a search of the stage's global optimum, :mod:`.improve`; else best
+responses and an SLSQP polish, stage by stage); when that stalls, a certified sweep solves every
+stage globally (:class:`.store.StageCache`), and its upper bounds ``U`` give ``V*(s) <= U(s) + gamma
+delta / (1 - gamma)``, ``delta = max_s (U(s) - V(s))^+``.  A certified sweep that does not close
+the gap is followed by cheap sweeps again (from its globally optimal strategies), then by another
+certified sweep; the stages of that one have mostly moved little, and their previous certificates,
+moved by ``max(Q' - Q)``, answer them without a solve (:class:`.store.StageCache`).
 
 References
 ----------
@@ -29,13 +34,17 @@ from ..game import TeamGame
 from ..numerics import float_down
 from ..policy import ProductPolicy, uniform_product_policy
 from ..results import SolveParameters, SolveResult, Status
+from .improve import adversary_mixes, batch_improvable
 from .lp import EPS
-from .parallel import ImproveJob, StagePool, Workers, improve_stage_jobs
-from .primal import ExactStrategies, adversary_mix
+from .parallel import ImproveBlockJob, ImproveJob, StagePool, Workers, improve_block_jobs, improve_stage_jobs
+from .primal import ExactStrategies
 from .stage import DEFAULT_MAX_NODES
 from .store import OutOfTime, StageCache, StageStore
 
 __all__ = ["solve_decentralized"]
+
+#: States per block of the batched improvement (the unit of work sent to a worker).
+_BLOCK = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +55,21 @@ class _Evaluated:
     lower: NDArray[np.float64]
     exact_values: tuple[Fraction, ...] | None
     exact: Fraction | None
+    best_response: NDArray[np.int64] | None = None
+
+
+def _product_policy(strategies: list[list[tuple[Fraction, ...]]]) -> ProductPolicy:
+    """The product policy of exact per-state strategies (one list per member).
+
+    Every strategy here sums to one exactly by construction (the stage solver's and the improvement
+    step's exact strategies), so :meth:`ProductPolicy.from_arrays`'s check in rationals, which costs
+    more than a sweep's improvement on thousands of states, is not repeated.
+    """
+    exact = tuple(np.array(x, dtype=object) for x in strategies)
+    floats = tuple(e.astype(np.float64) for e in exact)
+    for a in (*exact, *floats):
+        a.flags.writeable = False
+    return ProductPolicy(marginals=floats, exact_marginals=exact)
 
 
 def _q_rounding_error(game: TeamGame, V: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -57,17 +81,22 @@ def _q_rounding_error(game: TeamGame, V: NDArray[np.float64]) -> NDArray[np.floa
     return 4.0 * (nnz + 4) * EPS * mag.reshape(game.n_states, -1).max(axis=1)
 
 
-def _evaluate(game: TeamGame, policy: ProductPolicy, use_exact: bool) -> _Evaluated:
-    """Certified per-state lower bounds: the policy's worst-case value (exact when possible)."""
+def _evaluate(game: TeamGame, policy: ProductPolicy, use_exact: bool,
+              start: NDArray[np.int64] | None = None) -> _Evaluated:
+    """Certified per-state lower bounds: the policy's worst-case value (exact when possible).
+
+    ``start`` warm-starts the adversary's policy iteration (the best response to the previous
+    sweep's policy, which differs from the new one in a few states late in a solve).
+    """
     from ..evaluate import worst_case_value
 
-    wc = worst_case_value(game, policy, exact=use_exact)
+    wc = worst_case_value(game, policy, exact=use_exact, start=start)
     if use_exact and wc.exact_values is not None:
         return _Evaluated(policy, np.array([float_down(v) for v in wc.exact_values]),
-                          tuple(wc.exact_values), wc.exact)
+                          tuple(wc.exact_values), wc.exact, wc.best_response)
     scale = float(np.abs(wc.values).max()) if wc.values.size else 0.0
     margin = wc.error_bound + 64 * EPS * max(1.0, scale) * game.n_states
-    return _Evaluated(policy, wc.values - margin, None, None)
+    return _Evaluated(policy, wc.values - margin, None, None, wc.best_response)
 
 
 @dataclass
@@ -82,6 +111,8 @@ class _Run:
     newton_point: bool = False
     newton_rejected: int = 0
     certify: bool = False
+    final: bool = False
+    improve_since: int = 0
     iterations: int = 0
     status: Status = Status.ITERATION_LIMIT
     improve_sweeps: int = 0
@@ -119,41 +150,74 @@ class _PolicyIteration:
         game, run = self.game, self.run
         V = run.point
         Q = game.q_values(V)
-        qerr = _q_rounding_error(game, V)
-        spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
-        repeat_tol = self.stage_target / max(spread, 1e-300)
-        margs = [np.array(m, dtype=np.float64) for m in run.current.policy.marginals]
+        margs = [np.asarray(m, dtype=np.float64) for m in run.current.policy.marginals]
         U = np.empty(game.n_states)
-        ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
-        new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in game.team_actions]
-        incs = [[m[s] for m in margs] for s in range(game.n_states)]
-        stages = [Q[s].reshape(*game.team_actions, -1) for s in range(game.n_states)]
-        strategies: list[ExactStrategies]
-        if run.certify:  # one batch: the stages are independent at a fixed point V
-            solved = self.cache.solve_all(list(Q), tol=run.stage_tol, incumbents=incs,
-                                          deadline=self.deadline, repeat_tol=repeat_tol,
-                                          max_nodes=self.max_nodes)
-            strategies = [out.strategies for out in solved]
-            for s, out in enumerate(solved):
-                run.stage_status[str(out.status)] = run.stage_status.get(str(out.status), 0) + 1
-                U[s] = out.upper + qerr[s]
-            if self.accelerate:
-                for s, xs in enumerate(strategies):
-                    ys[s] = adversary_mix(stages[s], [np.array([float(p) for p in x]) for x in xs])
+        Qt = Q.reshape(game.n_states, *game.team_actions, -1)
+        if run.certify:
+            strategies = self._certified(Q, V, margs, U)
+            ys = adversary_mixes(Qt, [np.array([[float(p) for p in xs[i]] for xs in strategies])
+                                      for i in range(len(game.team_actions))])
+        elif batch_improvable(game.team_actions):
+            strategies, ys = self._improved_batch(Qt, margs)
         else:
-            improved = self.pool.run(improve_stage_jobs, [
-                ImproveJob(stages[s], tuple(np.asarray(x, dtype=np.float64) for x in incs[s]),
-                           self.stage_target, self.accelerate) for s in range(game.n_states)])
-            strategies = [a.strategies for a in improved]
-            for s, a in enumerate(improved):
-                if a.mix is not None:
-                    ys[s] = a.mix
+            strategies, ys = self._improved(Qt, margs)
+        new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in game.team_actions]
         for s, xs in enumerate(strategies):
             if self.progress is not None:
                 self.progress(s + 1, game.n_states, f"sweep {run.iterations}")
             for i, x in enumerate(xs):
                 new_x[i].append(x)
         return new_x, U, ys
+
+    def _certified(self, Q: NDArray[np.float64], V: NDArray[np.float64], margs: list[NDArray[np.float64]],
+                   U: NDArray[np.float64]) -> list[ExactStrategies]:
+        """Every stage solved globally (one batch: they are independent at a fixed ``V``); fills ``U``."""
+        game, run = self.game, self.run
+        qerr = _q_rounding_error(game, V)
+        spread = float((Q.max(axis=(1, 2)) - Q.min(axis=(1, 2))).max())
+        repeat_tol = self.stage_target / max(spread, 1e-300)
+        incs = [[m[s] for m in margs] for s in range(game.n_states)]
+        ex = run.current.policy.exact_marginals
+        current = None if ex is None else [tuple(tuple(m[s]) for m in ex) for s in range(game.n_states)]
+        solved = self.cache.solve_all(list(Q), tol=run.stage_tol, incumbents=incs,
+                                      deadline=self.deadline, repeat_tol=repeat_tol,
+                                      max_nodes=self.max_nodes, current=current)
+        for s, out in enumerate(solved):
+            run.stage_status[str(out.status)] = run.stage_status.get(str(out.status), 0) + 1
+            U[s] = out.upper + qerr[s]
+        return [out.strategies for out in solved]
+
+    def _improved_batch(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
+                        ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
+        """The uncertified step of every state, in blocks of states improved at once
+        (:func:`.improve.improve_batch`); the blocks are the same whatever the workers, so the
+        answers are too; they go to the workers when the game has at least
+        :attr:`~.parallel.Workers.min_batch` states."""
+        S = Qt.shape[0]
+        # at least two blocks (a sweep can use two workers), else blocks of at most _BLOCK states;
+        # the split depends on the number of states only
+        n_blocks = max(min(2, S), -(-S // _BLOCK))
+        size = -(-S // n_blocks)
+        jobs = [ImproveBlockJob(Qt[lo:lo + size], tuple(m[lo:lo + size] for m in margs), self.stage_target,
+                                self.accelerate, self.use_exact) for lo in range(0, S, size)]
+        answers = [a for block in self.pool.run(improve_block_jobs, jobs, units=S) for a in block]
+        ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
+                       for a in answers])
+        return [a.strategies for a in answers], ys
+
+    def _improved(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
+                  ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
+        """The uncertified step, stage by stage (:func:`.primal.improve_stage`, on the pool)."""
+        game = self.game
+        ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
+        wall = None if math.isinf(self.deadline) else time.time() + (self.deadline - time.perf_counter())
+        improved = self.pool.run(improve_stage_jobs, [
+            ImproveJob(Qt[s], tuple(m[s] for m in margs), self.stage_target, self.accelerate, self.use_exact, wall)
+            for s in range(game.n_states)])
+        for s, a in enumerate(improved):
+            if a.mix is not None:
+                ys[s] = a.mix
+        return [a.strategies for a in improved], ys
 
     def _certify_bound(self, U: NDArray[np.float64]) -> None:
         """``V* <= U + gamma delta / (1 - gamma)`` with ``delta = max_s (U - V)^+`` at the sweep's
@@ -173,12 +237,13 @@ class _PolicyIteration:
         run.iterations += 1
         if not run.certify and (run.iterations == max_iter or
                                 time.perf_counter() - self.t0 > 0.5 * (self.deadline - self.t0)):
-            run.certify = True  # leave a certified sweep for the end
+            run.certify = run.final = True  # leave a certified sweep for the end
             run.stage_tol = self.stage_target
         if run.certify:
             run.certify_sweeps += 1
         else:
             run.improve_sweeps += 1
+            run.improve_since += 1
         try:
             new_x, U, ys = self._sweep()
         except OutOfTime:
@@ -187,8 +252,7 @@ class _PolicyIteration:
         if run.certify:
             self._certify_bound(U)
         previous = run.current.lower
-        run.current = _evaluate(game, ProductPolicy.from_arrays([np.array(x, dtype=object) for x in new_x]),
-                                self.use_exact)
+        run.current = _evaluate(game, _product_policy(new_x), self.use_exact, run.current.best_response)
         improvement = max(0.0, float(np.max(run.current.lower - previous)))
         self._next_point(ys, improvement)
         p0 = game.initial
@@ -207,6 +271,9 @@ class _PolicyIteration:
             # tighten the stages as the policy settles: once an improvement step gains little,
             # the remaining gap is the stages' own, and the next sweep solves them to the target
             run.stage_tol = max(self.stage_target, min(run.stage_tol, 0.1 * improvement * (1.0 - game.discount)))
+            if not run.final and run.improve_since > 1:
+                run.certify = False
+            run.improve_since = 0
         elif improvement <= 0.1 * self.eps:
             # local improvement has stalled: certify at the target (and improve globally)
             run.certify = True
@@ -406,7 +473,9 @@ def solve_decentralized(
     up = float(game.initial @ values_upper)
     up = up + 4 * EPS * max(1.0, abs(up)) * S
     info: dict[str, Any] = {
-        "stage_solves": cache.solves, "stage_cache_hits": cache.hits, "nodes": cache.nodes,
+        "stage_solves": cache.solves, "stage_cache_hits": cache.hits, "stage_moved": cache.moved,
+        "stage_correlated": cache.correlated, "stage_intervals": cache.intervals,
+        "nodes": cache.nodes,
         "stage_status": run.stage_status, "sweeps": {"improve": run.improve_sweeps,
                                                      "certify": run.certify_sweeps},
         "tol_abs": eps, "newton_rejected": run.newton_rejected, "trace": run.trace,
