@@ -15,6 +15,7 @@ import teamgames.audit as V
 from teamgames.audit import closed_forms as sym
 from teamgames.audit.claims_page import claims_markdown
 from teamgames.cli import main
+from teamgames.commands.verify import _without_seconds
 from teamgames.decentralized import solve_decentralized
 from teamgames.errors import GameValidationError
 from teamgames.families import agreement_game, repeated_agreement_game
@@ -149,14 +150,6 @@ def test_closed_forms_against_both_solvers(m: int, n: int, k: int, j: int) -> No
     assert rc.lower - 1e-9 <= e_cor <= rc.upper + 1e-9
     assert rd.lower - 1e-7 <= e_dec <= rd.upper + 1e-7
     assert rd.upper <= rc.upper + 1e-9
-
-
-def _without_seconds(x: object) -> object:
-    if isinstance(x, dict):
-        return {k: _without_seconds(v) for k, v in x.items() if k != "seconds"}
-    if isinstance(x, list):
-        return [_without_seconds(v) for v in x]
-    return x
 
 
 @pytest.mark.slow
