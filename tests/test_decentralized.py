@@ -603,7 +603,15 @@ def test_outer_iteration_certifies_a_mixing_game_within_the_default_sweeps():
     v = float(1 / (1 - Fraction(game.discount)))          # r_max / (1 - gamma) for the float gamma
     assert np.all(res.values_lower <= v) and np.all(v <= res.values_upper)
     assert res.gap <= 1e-7
-    # the plain iteration reaches the same certified value when given the sweeps it needs
+
+
+@pytest.mark.slow
+def test_plain_iteration_reaches_the_mixing_game_value_in_more_sweeps():
+    # the plain iteration (no Newton points) reaches the same certified value when given the sweeps
+    # it needs, about a thousand (30 s): slow-marked, the accelerated run above stays fast
+    game = _slow_mixing_game()
+    res = dec.solve_decentralized(game)
+    v = float(1 / (1 - Fraction(game.discount)))
     plain = dec.solve_decentralized(game, accelerate=False, max_iter=5000)
     assert plain.status == "optimal" and plain.lower <= v <= plain.upper
     assert plain.iterations > res.iterations
