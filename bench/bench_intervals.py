@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python bench/bench_intervals.py --docs         # every problem (about 15 min of CPU), rewrites the docs
+    python bench/bench_intervals.py --docs         # every problem (about 3.5 min of CPU), rewrites the docs
     python bench/bench_intervals.py --groups chain,games       # a subset, docs untouched
 
 Issue 10's Done-when asks that "the certified intervals of every previous test and benchmark are
