@@ -26,6 +26,8 @@ Parts (each module's docstring states its piece of the method):
   bound tightening on the vertex game.
 * :mod:`.primal` -- exact best responses, local search, SLSQP polish, exact incumbents.
 * :mod:`.symmetry` -- symmetry-breaking orders.
+* :mod:`.local`, :mod:`.local_forms` -- the local bound around the incumbent (the adversary's mix
+  moving with ``x``), which closes the cluster of boxes around a nondegenerate mixed optimum.
 * :mod:`.search` -- the branch and bound (:class:`~.search.BranchAndBound`).
 * :mod:`.two_member` -- for two members, the branch and bound over one member's simplex with an
   exact LP in the other's (tried first on small two-member stages, or asked for by ``method``).

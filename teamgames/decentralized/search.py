@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..results import Status
+from .local import IncumbentBound
 from .lp import LPKernel
 from .primal import Primal
 from .relaxations import NodeBound, Relaxation, joint_marginals
@@ -65,12 +66,16 @@ class BranchAndBound:
         The absolute gap the search closes (the stage solver lowers it when rounding ate the slack).
     root_bound
         The root relaxation's bound (set by the stage solver once the root is solved).
+    local
+        The local bound around the incumbent (:mod:`.local`), tried on every box before its
+        relaxation; ``local.closes`` counts the boxes it closed.
     """
 
     def __init__(self, relax: Relaxation, lp: LPKernel, primal: Primal, *, target: float) -> None:
         self.relax = relax
         self.lp = lp
         self.primal = primal
+        self.local = IncumbentBound(primal.Qt)
         self.target = target
         self.heap: list[tuple[float, int, Node]] = []
         self.pruned_max = -math.inf
@@ -121,13 +126,18 @@ class BranchAndBound:
             if node.bound <= self.prune_level():
                 self.close(node.bound)
                 continue
+            local = self.local.bound(self.primal.best, node.lows, node.ups)
+            if local <= self.prune_level():  # the incumbent changed since the box was opened
+                self.local.closes += 1
+                self.close(min(local, node.bound))
+                continue
             self._expand(node)
         return Status.OPTIMAL
 
     def _expand(self, node: Node) -> None:
         relax, primal = self.relax, self.primal
         lo, up = node.lows, node.ups
-        i, a, cut = branching_choice(relax, node.joint, lo, up, primal.best)
+        i, a, cut = self._choice(node.joint, lo, up)
         # optimality-based bound tightening: cut away the profiles that score below the incumbent
         # (not the pruning level: the cut-away part's bound is then the incumbent's value, which
         # keeps the reported upper bound as tight as the search made it)
@@ -139,7 +149,7 @@ class BranchAndBound:
             if tight.empty:
                 return
             lo, up = tight.lows, tight.ups
-            i, a, cut = branching_choice(relax, node.joint, lo, up, primal.best)
+            i, a, cut = self._choice(node.joint, lo, up)
         for side in (0, 1):
             clo = [x.copy() for x in lo]
             cup = [x.copy() for x in up]
@@ -149,19 +159,38 @@ class BranchAndBound:
                 clo[i][a] = cut
             if not propagate(clo, cup, relax.orders):
                 continue  # the box misses the (restricted) simplex: no strategy lies there
+            local = self.local.bound(primal.best, clo, cup)
+            if local <= self.prune_level():
+                self.local.closes += 1
+                self.close(min(local, node.bound))
+                continue
             res = self.evaluate(clo, cup, node.hint, self.prune_level())
             self.nodes += 1
             if res is None:
                 # keep the parent's (valid) bound; the child is split again later
                 self.push(node.bound, clo, cup, node.joint, node.hint)
                 continue
-            cb = min(res.bound, node.bound)
+            cb = min(res.bound, node.bound, local)
             if res.joint is None:  # bounded below the incumbent by the parent's multipliers
                 self.close(cb)
                 continue
             if self.nodes % _PRIMAL_EVERY == 0:
                 self._primal_heuristic(res.joint, clo, cup, cb)
             self.push(cb, clo, cup, res.joint, res.hint)
+
+    def _choice(self, joint: NDArray[np.float64], lo: Box, up: Box) -> tuple[int, int, float]:
+        """Where to split: around the incumbent when the box holds it and the local bound closes a
+        window about it (cut at the window's edge on the coordinate reaching farthest beyond it, so
+        that the box left around the incumbent shrinks to the window instead of the incumbent
+        becoming a corner of ever more boxes), else :func:`branching_choice`."""
+        best = self.primal.best
+        if best is not None:
+            r = self.local.window(best, self.prune_level())
+            if r > 0:
+                cut = _window_cut(best, lo, up, r)
+                if cut is not None:
+                    return cut
+        return branching_choice(self.relax, joint, lo, up, best)
 
     def _primal_heuristic(self, joint: NDArray[np.float64], lows: Box, ups: Box, bound: float) -> None:
         """The relaxation's marginals with the last member's exact best response, then local search
@@ -178,6 +207,24 @@ class BranchAndBound:
             primal.local_search(cand, rounds=10)
             if primal.best is not None and primal.best_value > before + self.target:
                 primal.polish(primal.best)
+
+
+def _window_cut(centre: Sequence[NDArray[np.float64]], lo: Box, up: Box, r: float
+                ) -> tuple[int, int, float] | None:
+    """The cut at ``centre +- r`` on the coordinate whose edge reaches farthest beyond it, when the
+    box holds ``centre``; None otherwise (or when every edge lies within the window)."""
+    slack = 1e-12
+    if any(bool(((c < l_ - slack) | (c > u_ + slack)).any()) for c, l_, u_ in zip(centre, lo, up, strict=True)):
+        return None
+    best = (0.0, 0, 0, 0.0)
+    for i, (c, l_, u_) in enumerate(zip(centre, lo, up, strict=True)):
+        above = u_ - (c + r)
+        below = (c - r) - l_
+        a = int(np.argmax(np.maximum(above, below)))
+        reach = float(max(above[a], below[a]))
+        if reach > best[0]:
+            best = (reach, i, a, float(c[a] + r) if above[a] >= below[a] else float(c[a] - r))
+    return None if best[0] <= 1e-9 else best[1:]
 
 
 def branching_choice(relax: Relaxation, joint: NDArray[np.float64], lo: Sequence[NDArray[np.float64]],

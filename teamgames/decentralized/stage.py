@@ -284,7 +284,7 @@ def _constant_stage(Qt: NDArray[np.float64], t0: float, eps: float) -> StageSolu
                          status=Status.OPTIMAL, exact_strategies=xs, exact_lower=ex, nodes=0,
                          seconds=time.perf_counter() - t0,
                          info={"root_bound": v, "tol_abs": eps, "lp_failures": 0, "relaxation": "none",
-                               "quick_prunes": 0, "evaluations": 0})
+                               "quick_prunes": 0, "local_closes": 0, "evaluations": 0})
 
 
 @dataclass(frozen=True, eq=False)
@@ -356,6 +356,7 @@ def _solve_normalized(Qt: NDArray[np.float64], *, eps: float, deadline: float, m
         nodes=int(search.nodes), seconds=time.perf_counter() - t0,
         info={"root_bound": float(search.root_bound), "lp_failures": lp.failures,
               "relaxation": relax.name, "quick_prunes": int(search.quick_prunes),
+              "local_closes": int(search.local.closes),
               "evaluations": primal.evaluations},
     )
 
