@@ -81,8 +81,10 @@ _TIE = 1e-10
 _SUPPORT = 1e-9
 # the local bound is not built for stages with more than this many joint team actions
 _MAX_PROFILES = 4096
-# the grid of the multiplier's gain ``c``, relative to ``||H_0|| / ||tilde J tilde J^T||``
-_GAINS = tuple(2.0 ** k for k in range(-3, 11))
+# the grid of the multiplier's gain ``c`` (steps of sqrt 2), relative to ``||H_0|| / ||tilde J tilde J^T||``
+_GAINS = tuple(2.0 ** (k / 2) for k in range(-6, 22))
+# the search cuts boxes holding the incumbent at this share of the largest window the bound closes
+_WINDOW_SHARE = 0.95
 # the share theta of the gain's quadratic term spent on the cross terms (:mod:`.local_forms`)
 _SPLITS = (0.25, 0.5, 0.75)
 
@@ -390,9 +392,9 @@ class IncumbentBound:
             self.builds += 1
 
     def window(self, incumbent: Sequence[NDArray[np.float64]] | None, level: float) -> float:
-        """Half the largest half-width ``r`` (a power of two) for which the box
-        ``|x - x*| <= r`` (coordinatewise, within ``[0, 1]``) is bounded at or below ``level``;
-        0 when there is none.  The search cuts boxes that hold the incumbent at this distance from
+        """A share (:data:`_WINDOW_SHARE`) of the largest half-width ``r`` (to about 1%) for which the
+        box ``|x - x*| <= r`` (coordinatewise, within ``[0, 1]``) is bounded at or below ``level``;
+        0 when there is none (the bound only grows with the box, so every smaller box closes too).  The search cuts boxes that hold the incumbent at this distance from
         it, so that the box left around the incumbent closes in one test."""
         if incumbent is None:
             return 0.0
@@ -402,14 +404,25 @@ class IncumbentBound:
         if self._window is not None and self._window[0] == level:
             return self._window[1]
         centre = [np.asarray(v, dtype=np.float64) for v in incumbent]
-        r, found = 0.5, 0.0
-        for _ in range(30):
+        bound = self._bound
+
+        def closes(r: float) -> bool:
             lows = [np.clip(v - r, 0.0, 1.0) for v in centre]
             ups = [np.clip(v + r, 0.0, 1.0) for v in centre]
-            if self._bound.bound(lows, ups) <= level:
+            return bound.bound(lows, ups) <= level
+
+        r, found = 0.5, 0.0
+        for _ in range(30):
+            if closes(r):
                 found = r
                 break
             r *= 0.5
-        self._window = (level, 0.5 * found)
-        return 0.5 * found
+        if found > 0:  # refine between found and 2 found
+            hi = 2 * found
+            for _ in range(6):
+                mid = 0.5 * (found + hi)
+                found, hi = (mid, hi) if closes(mid) else (found, mid)
+        share = _WINDOW_SHARE * found
+        self._window = (level, share)
+        return share
 
