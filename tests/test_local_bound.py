@@ -10,13 +10,16 @@ from teamgames.decentralized.local import IncumbentBound, multi_local_bound
 from teamgames.decentralized.payoff import payoff_vector
 
 
-def _tied_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int
+def _tied_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int, *, face: bool = False
                 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Random payoffs in [0, 1] and a random interior profile at which every adversary action ties
     (a column shifted by a constant shifts its g_b by that constant): the centre is generally not
     a local maximum, so f rises in some directions and the bound's linear part is exercised."""
     Q = rng.uniform(0.2, 0.8, size=dims + (B,))
     xs = [rng.dirichlet(np.full(m, 4.0)) for m in dims]
+    if face:  # the first member leaves its last action out: the centre lies on a face
+        xs[0][-1] = 0.0
+        xs[0] /= xs[0].sum()
     g = payoff_vector(Q, xs)
     Q = Q + (g.min() - g)          # every g_b equals min g at the centre (up to rounding)
     Q = (Q - Q.min()) / (Q.max() - Q.min())
@@ -51,11 +54,12 @@ def _sampled_max(Q, lows, ups, rng, n=400) -> float:
 
 
 @pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 5), ((3, 3), 5), ((2, 2, 2), 4), ((3, 2, 2), 5)])
-def test_the_bound_dominates_every_sampled_point_of_its_box(dims, B):
+@pytest.mark.parametrize("face", [False, True])
+def test_the_bound_dominates_every_sampled_point_of_its_box(dims, B, face):
     rng = np.random.default_rng(sum(dims) * 31 + B)
     built = 0
     for _ in range(12):
-        Q, centre = _tied_stage(rng, dims, B)
+        Q, centre = _tied_stage(rng, dims, B, face=face)
         lb = multi_local_bound(Q, centre)
         if lb is None:
             continue
@@ -71,7 +75,8 @@ def test_the_bound_dominates_every_sampled_point_of_its_box(dims, B):
 
 @pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 5), ((3, 3), 5), ((2, 2, 2), 4), ((3, 2, 2), 5),
                                     ((2, 2, 2, 2), 5)])
-def test_at_single_points_the_bound_dominates_the_polynomial_it_bounds(dims, B):
+@pytest.mark.parametrize("face", [False, True])
+def test_at_single_points_the_bound_dominates_the_polynomial_it_bounds(dims, B, face):
     """A box shrunk to one point ``x``: the bound must dominate ``p(x) / sum_b lambda_b(x)`` with
     ``p = sum_b lambda_b(x) g_b(x)`` and ``lambda(x) = lambda* + L (x - x*)`` computed directly from
     the stored multipliers (``p >= f``, so this is the stronger check, and it exercises every term
@@ -79,7 +84,7 @@ def test_at_single_points_the_bound_dominates_the_polynomial_it_bounds(dims, B):
     rng = np.random.default_rng(7 * sum(dims) + B)
     checked = 0
     for _ in range(10):
-        Q, centre = _tied_stage(rng, dims, B)
+        Q, centre = _tied_stage(rng, dims, B, face=face)
         lb = multi_local_bound(Q, centre)
         if lb is None:
             continue
@@ -102,10 +107,11 @@ def test_at_single_points_the_bound_dominates_the_polynomial_it_bounds(dims, B):
                 p_raw = float(lam @ payoff_vector(Q, xs)[cols])
                 p = p_raw / float(lam.sum())
                 assert bound >= p - 1e-14
-                # the expansion's own inequality: p - c0 - c1 . delta <= mu s^2 + sum_k kappa_k s^k
-                r = float(np.linalg.norm(delta))
-                h = lb.mu * r * r + sum(kap * r ** k for k, kap in enumerate(lb.kappa))
-                assert p_raw - lb.c0 - float(lb.c1 @ delta) <= h + lb.margin + 1e-15
+                if not lb.off_support.any():
+                    # the expansion's own inequality: p - c0 - c1 . delta <= mu s^2 + sum_k kappa_k s^k
+                    r = float(np.linalg.norm(delta))
+                    h = lb.mu * r * r + sum(kap * r ** k for k, kap in enumerate(lb.kappa))
+                    assert p_raw - lb.c0 - float(lb.c1 @ delta) <= h + lb.margin + 1e-15
                 assert bound >= float(payoff_vector(Q, xs).min()) - 1e-14
                 checked += 1
     assert checked >= 50

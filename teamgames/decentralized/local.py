@@ -117,6 +117,12 @@ class MultiLocalBound:
         ``|sum_b L_b|`` computed, with its rounding, per coordinate.
     lam_sum
         A lower bound on ``sum_b lambda*_b``.
+    off_support
+        The coordinates the centre does not play (``Z``); ``mu`` is taken on the face's tangent
+        space (support coordinates only), and the part ``e`` of ``delta`` that leaves the face
+        (``|e| <= sqrt 2 sum_{a in Z} |delta_a|``) is charged linearly (see :meth:`bound`).
+    face_dim
+        The dimension of the face's tangent space (0: the centre is a pure profile).
     """
 
     centre: NDArray[np.float64]
@@ -132,10 +138,20 @@ class MultiLocalBound:
     c2norm: float
     lsum: NDArray[np.float64]
     lam_sum: float
+    off_support: NDArray[np.bool_]
+    face_dim: int
 
     def bound(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]) -> float:
         """A sound upper bound on ``f`` over the box ``lows <= x <= ups`` (within the simplices);
-        ``inf`` where ``lambda(x)`` may turn negative on the box."""
+        ``inf`` where ``lambda(x)`` may turn negative on the box.
+
+        Write the tangent ``delta = t_0 + e`` with ``t_0`` on the face's tangent space
+        (``|t_0| = s <= rho + E_max``) and ``e`` the part leaving it, ``|e| <= E = sqrt 2 sum_Z
+        |delta_a|``.  Then ``delta^T C_2 delta <= mu s^2 + E (2 ||C_2|| (rho + E_max) + ||C_2||
+        E_max)`` and ``sum_k kappa_k |delta|^k <= sum_k kappa_k s^k + E sum_k k kappa_k (rho +
+        2 E_max)^(k-1)``; ``E`` is linear in ``x`` (``|delta_a| <= x_a + x*_a``), so its terms join the
+        linear part, maximized over the box exactly, and the rest is ``max(0, mu s^2 + sum_k
+        kappa_k s^k)`` at ``s = rho + E_max``."""
         lo = np.concatenate(lows)
         up = np.concatenate(ups)
         dlo = lo - self.centre
@@ -151,18 +167,30 @@ class MultiLocalBound:
         s_lo = self.lam_sum - float(self.lsum @ dmax) * (1 + 4 * EPS)
         if not s_lo > 0.5:
             return math.inf
-        lin = 0.0
-        for i in range(len(self.offsets) - 1):
-            sl = slice(self.offsets[i], self.offsets[i + 1])
-            lin += _max_linear(self.c1[sl], lo[sl], up[sl]) - float(self.c1[sl] @ self.centre[sl])
-        lin += 8 * self.centre.size * EPS * (float(np.abs(self.c1).sum()) + abs(lin))
         rho2 = 0.0
         for i in range(len(self.offsets) - 1):
             sl = slice(self.offsets[i], self.offsets[i + 1])
             rho2 += _max_sq_distance(self.centre[sl], lo[sl], up[sl])
         rho = math.sqrt(rho2) * (1 + 8 * EPS) + 8 * EPS
-        h = self.mu * rho * rho + sum(kap * rho ** k for k, kap in enumerate(self.kappa) if kap)
         n = self.normal
+        Z = self.off_support
+        c1 = self.c1
+        beta = 0.0
+        if Z.any():
+            zc = float(self.centre[Z].sum()) + n * math.sqrt(self.centre.size)
+            e_max = math.sqrt(2.0) * (float(up[Z].sum()) + zc) * (1 + 4 * EPS)
+            reach = rho + 2 * e_max
+            beta = math.sqrt(2.0) * (self.c2norm * (2 * (rho + e_max) + e_max) + sum(
+                k * kap * reach ** (k - 1) for k, kap in enumerate(self.kappa) if kap)) * (1 + 8 * EPS)
+            c1 = c1 + beta * Z
+            rho = rho + e_max
+        lin = beta * zc if Z.any() else 0.0
+        for i in range(len(self.offsets) - 1):
+            sl = slice(self.offsets[i], self.offsets[i + 1])
+            lin += _max_linear(c1[sl], lo[sl], up[sl]) - float(c1[sl] @ self.centre[sl])
+        lin += 8 * self.centre.size * EPS * (float(np.abs(c1).sum()) + abs(lin))
+        kterms = sum(kap * rho ** k for k, kap in enumerate(self.kappa) if kap)
+        h = (self.mu * rho * rho if self.face_dim else 0.0) + kterms
         h += abs(self.mu) * n * n + self.c2norm * (2 * rho * n + n * n)
         p_up = self.c0 + lin + max(0.0, h) + self.margin
         p_up *= 1 + 4 * EPS
@@ -294,8 +322,10 @@ def multi_local_bound(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]
     S2 = Jt @ J.T
     S2 = 0.5 * (S2 + S2.T)
     U = _block_basis(dims, offsets)
+    support = centre > _SUPPORT
+    Uf = _face_basis(support, offsets)
     forms = HigherForms.of(Qt, x, cols, lam, offsets, U)
-    choice = _best_gain(H0, S2, U, forms, lam, Jt)
+    choice = _best_gain(H0, S2, Uf, forms, lam, Jt)
     if choice is None:
         return None
     c, theta, mu_num = choice
@@ -305,7 +335,7 @@ def multi_local_bound(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]
     K = math.prod(dims) * A + A + N
     gain = 1.0 + float(np.abs(L).max(initial=0.0))
     c2norm = float(np.linalg.norm(C2)) * (1 + 4 * EPS) + 4 * K * EPS * gain
-    mu = mu_num + 16 * N * EPS * c2norm + 4 * K * EPS * gain * N
+    mu = mu_num + 16 * N * EPS * c2norm + 4 * K * EPS * gain * N if Uf.shape[1] else -1.0
     if not mu < 0:
         return None
     c0 = float(lam @ g[cols])
@@ -324,7 +354,7 @@ def multi_local_bound(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]
                   for k, kap in enumerate(forms.coefficients(c, theta)))
     return MultiLocalBound(centre=centre, offsets=offsets, lam=lam, L=L, c0=c0 + 4 * K * EPS, c1=c1,
                            mu=mu, kappa=kappa, margin=margin, normal=normal, c2norm=c2norm,
-                           lsum=lsum, lam_sum=lam_sum)
+                           lsum=lsum, lam_sum=lam_sum, off_support=~support, face_dim=int(Uf.shape[1]))
 
 
 def _block_basis(dims: tuple[int, ...], offsets: tuple[int, ...]) -> NDArray[np.float64]:
@@ -338,6 +368,20 @@ def _block_basis(dims: tuple[int, ...], offsets: tuple[int, ...]) -> NDArray[np.
     return U
 
 
+def _face_basis(support: NDArray[np.bool_], offsets: tuple[int, ...]) -> NDArray[np.float64]:
+    """An orthonormal basis of the face's tangent space: per member, the vectors supported on the
+    centre's support that sum to zero (``N x sum_i (|S_i| - 1)``)."""
+    N = offsets[-1]
+    blocks = []
+    for i in range(len(offsets) - 1):
+        idx = np.flatnonzero(support[offsets[i]:offsets[i + 1]]) + offsets[i]
+        if idx.size > 1:
+            B = np.zeros((N, idx.size - 1))
+            B[idx] = _tangent_basis(int(idx.size))
+            blocks.append(B)
+    return np.hstack(blocks) if blocks else np.zeros((N, 0))
+
+
 def _best_gain(H0: NDArray[np.float64], S2: NDArray[np.float64], U: NDArray[np.float64],
                forms: HigherForms, lam: NDArray[np.float64], Jt: NDArray[np.float64]
                ) -> tuple[float, float, float] | None:
@@ -346,7 +390,8 @@ def _best_gain(H0: NDArray[np.float64], S2: NDArray[np.float64], U: NDArray[np.f
     Hu = U.T @ H0 @ U
     Su = U.T @ S2 @ U
     sn = float(np.linalg.norm(Su))
-    base = float(np.linalg.norm(Hu)) / sn if sn > 0 else 1.0
+    # the grid is centred where c S_u matches H_u in size (where H_u vanishes, a hundredth of S_u)
+    base = (float(np.linalg.norm(Hu)) or 0.01 * sn) / sn if sn > 0 else 1.0
     grid = [(0.0, 0.5)] if sn == 0 else [(base * k, t) for k in _GAINS for t in _SPLITS]
     jn = np.linalg.norm(Jt, axis=0)
     best: tuple[float, float, float, float] | None = None
@@ -399,7 +444,9 @@ class IncumbentBound:
         if incumbent is None:
             return 0.0
         self._refresh(incumbent)
-        if self._bound is None:
+        if self._bound is None or self._bound.off_support.any():
+            # on a face the window is thin across the unplayed coordinates, and cutting there
+            # multiplies the boxes around it (measured: more nodes, not fewer)
             return 0.0
         if self._window is not None and self._window[0] == level:
             return self._window[1]

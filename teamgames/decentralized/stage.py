@@ -42,6 +42,9 @@ _METHODS = ("auto", "general", "two-member")
 _PORTFOLIO_NODES = 4
 _PORTFOLIO_ACTIONS = 6
 
+# a finished search whose gap is above this share of the tolerance polishes its incumbent once
+_POLISH_GAP = 0.1
+
 #: The default work limit of one stage solve: branch-and-bound nodes (status ``"node_limit"``).
 DEFAULT_MAX_NODES = 200_000
 
@@ -327,6 +330,11 @@ class _Scale:
         return up + self.residual + 8 * EPS * (abs(self.alpha * upper_n) + abs(self.beta) + abs(up))
 
 
+def _open_gap(search: BranchAndBound, primal: Primal) -> float:
+    """The search's current gap: its certified upper bound minus the incumbent's value."""
+    return max(search.open_max(), search.pruned_max, primal.best_value) - primal.best_value
+
+
 def _solve_normalized(Qt: NDArray[np.float64], *, eps: float, deadline: float, max_nodes: int | None,
                       incumbent: Sequence[Any] | None, starts: int, gen: np.random.Generator,
                       max_denominator: int) -> StageSolution:
@@ -339,8 +347,14 @@ def _solve_normalized(Qt: NDArray[np.float64], *, eps: float, deadline: float, m
     _primal_starts(primal, dims, incumbent)
     search = _root(relax, lp, primal, eps, starts=starts, gen=gen, deadline=deadline)
     uniform = [np.full(m, 1.0 / m) for m in dims]
+    polished = False
     while True:
         status = search.run(deadline=deadline, max_nodes=max_nodes)
+        if not polished and primal.best is not None and _open_gap(search, primal) > _POLISH_GAP * eps:
+            # the search stopped within tol of an incumbent that may not be a local maximum yet:
+            # one local ascent (a no-op at a KKT point) tightens the interval from below
+            primal.polish(primal.best)
+            polished = True
         # the certificate: round the best strategies to exact ones and evaluate them exactly
         exact_x, exact_lower = exact_strategies(
             Qt, primal.best if primal.best is not None else uniform, max_denominator, eps)
