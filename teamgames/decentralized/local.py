@@ -81,12 +81,12 @@ _TIE = 1e-10
 _SUPPORT = 1e-9
 # the local bound is not built for stages with more than this many joint team actions
 _MAX_PROFILES = 4096
-# the grid of the multiplier's gain ``c`` (steps of sqrt 2), relative to ``||H_0|| / ||tilde J tilde J^T||``
-_GAINS = tuple(2.0 ** (k / 2) for k in range(-6, 22))
+# the grid of the multiplier's gain ``c`` (steps of 2^(1/4)), relative to ``||H_0|| / ||tilde J tilde J^T||``
+_GAINS = tuple(2.0 ** (k / 4) for k in range(-12, 44))
 # the search cuts boxes holding the incumbent at this share of the largest window the bound closes
 _WINDOW_SHARE = 0.95
 # the share theta of the gain's quadratic term spent on the cross terms (:mod:`.local_forms`)
-_SPLITS = (0.25, 0.5, 0.75)
+_SPLITS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 
 
 @dataclass(frozen=True, eq=False)

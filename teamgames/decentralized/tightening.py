@@ -40,9 +40,11 @@ Box = list[NDArray[np.float64]]
 
 # tightening rounds per box: repeated while they keep shrinking it.  With two members the search
 # is dominated by boxes next to a flat optimum (the cluster effect), which repeated tightening
-# shrinks far more cheaply than splitting; with more members one or two rounds pay off
+# shrinks far more cheaply than splitting; with more members, once the local bound closes the
+# boxes around the incumbent, three rounds pay off (agreement+noise 3x3: 215-259 nodes against
+# 276-303 with two rounds, 444-491 with one; more rounds remove few nodes and cost LPs)
 _TIGHTEN_ROUNDS = {2: 16}
-_TIGHTEN_ROUNDS_DEFAULT = 2
+_TIGHTEN_ROUNDS_DEFAULT = 3
 # after the first round only the coordinates that moved by more than this fraction of their
 # edge are tightened again (the others rarely move once their neighbours have)
 _RETIGHTEN = 0.05
