@@ -127,6 +127,8 @@ class LPKernel:
         HiGHS' infinity.
     failures
         LPs that HiGHS did not solve to optimality, or whose dual bound was not finite.
+    runs
+        LPs whose status was checked (:meth:`optimal`): every run of the shared instance.
     last_basis
         The basis of the last LP solved by :meth:`solve` with ``safe=True``.
     """
@@ -146,11 +148,13 @@ class LPKernel:
         self.highs.setOptionValue("presolve", "off")
         self.highs.setOptionValue("simplex_strategy", self.SIMPLEX_STRATEGY)
         self.failures = 0
+        self.runs = 0
         self.last_basis: Any = None
         self.inf = highspy.kHighsInf
 
     def optimal(self) -> bool:
         """Whether the last run ended optimal; counts a failure otherwise."""
+        self.runs += 1
         if self.highs.getModelStatus() == self.highspy.HighsModelStatus.kOptimal:
             return True
         self.failures += 1

@@ -22,7 +22,7 @@ References
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Collection, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -108,7 +108,8 @@ def propagate(lows: Box, ups: Box, orders: Sequence[Order]) -> bool:
 
 def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArray[np.float64]],
                       G: NDArray[np.float64], coords: Sequence[tuple[int, int]], level: float, *,
-                      columns: NDArray[np.int64] | None = None) -> list[tuple[float, float] | None]:
+                      columns: NDArray[np.int64] | None = None, lower_only: Collection[int] = (),
+                      skip_attained: bool = False) -> list[tuple[float, float] | None]:
     """Sound bounds on each ``x_i(a)`` over the profiles of the box that score at least ``level``.
 
     Optimality-based bound tightening on the vertex game ``G`` (vertex profiles ``Vs``): if
@@ -128,6 +129,13 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     ``columns`` (optional) restricts the LPs to those vertex profiles (they must admit a feasible
     ``mu``); the multipliers they give are still evaluated over every profile, so the bounds stay
     sound and only their quality depends on the choice.
+
+    ``lower_only`` names members whose coordinates get only the lower end (the upper end is then
+    the trivial ``max_k c_k``).  With ``skip_attained``, an end already attained by the optimum of
+    an earlier LP of the sequence (a point of the same polytope) is not solved for: the LP could
+    not move it past that point, so the trivial end ``min_k c_k`` (or ``max_k c_k``) is reported
+    (the filtering of Gleixner, Berthold, Mueller & Weltge 2017, "Three enhancements for
+    optimization-based bound tightening", J. Global Optim. 67).  Either only forgoes a tightening.
     """
     B = G.shape[1]
     sizes = [V.shape[0] for V in Vs]
@@ -153,24 +161,40 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     err = vertex.margin + (B + 8) * EPS * (abs(level) + float(np.abs(G).max()))
     cols = np.arange(K, dtype=np.int32)
     out: list[tuple[float, float] | None] = []
+    optima: list[NDArray[np.float64]] = []   # LP optima so far (mu over the LP's columns)
     for i, a in coords:
         shape = [1] * len(sizes)
         shape[i] = sizes[i]
         c = np.ascontiguousarray(np.broadcast_to(Vs[i][:, a].reshape(shape), sizes).reshape(-1))
-        h.changeColsCost(K, cols, c if columns is None else np.ascontiguousarray(c[columns]))
-        ends = []
-        for sense in (hs.ObjSense.kMinimize, hs.ObjSense.kMaximize):
+        c_lp = c if columns is None else np.ascontiguousarray(c[columns])
+        # the trivial ends (the bounds below with y = 0)
+        ends = [float(c.min()) - 1e-12, float(c.max()) + 1e-12]
+        attained = (np.array(optima) @ c_lp) if skip_attained and optima else None
+        cost_set = failed = False
+        for side, sense in enumerate((hs.ObjSense.kMinimize, hs.ObjSense.kMaximize)):
+            if side == 1 and i in lower_only:
+                continue
+            if attained is not None and (attained.min() <= c_lp.min() if side == 0
+                                         else attained.max() >= c_lp.max()):
+                continue
+            if not cost_set:
+                h.changeColsCost(K, cols, c_lp)
+                cost_set = True
             h.changeObjectiveSense(sense)
             h.run()
             if not lp.optimal():
+                failed = True
                 break
-            y = np.abs(np.asarray(h.getSolution().row_dual, dtype=np.float64)[:B])
+            sol = h.getSolution()
+            if skip_attained:
+                optima.append(np.asarray(sol.col_value, dtype=np.float64))
+            y = np.abs(np.asarray(sol.row_dual, dtype=np.float64)[:B])
             e = float(y.sum()) * err + 1e-12
-            if sense == hs.ObjSense.kMinimize:
-                ends.append(float((c - slack @ y).min()) - e)
+            if side == 0:
+                ends[0] = float((c - slack @ y).min()) - e
             else:
-                ends.append(float((c + slack @ y).max()) + e)
-        out.append((ends[0], ends[1]) if len(ends) == 2 else None)
+                ends[1] = float((c + slack @ y).max()) + e
+        out.append(None if failed else (ends[0], ends[1]))
     h.setOptionValue("simplex_strategy", LPKernel.SIMPLEX_STRATEGY)
     return out
 

@@ -41,7 +41,7 @@ from ..tightening import coordinate_ranges, tighten_simplex
 from .local import LocalBound, local_bound
 from .simplices import Region, shrink
 
-__all__ = ["SLACK", "Relaxed", "RegionBounds"]
+__all__ = ["SLACK", "Relaxed", "RegionBounds", "Shrunk"]
 
 #: Directed slack of the feasibility-based tightening, in normalized payoff units ([0, 1]); far
 #: above the rounding of the O(1) sums it covers.
@@ -54,6 +54,15 @@ _Y_BOX_VERTICES = 256
 _OBBT_CONTINUE = 0.05
 # optimality-based tightening rounds per region (repeated while the region keeps shrinking)
 _OBBT_ROUNDS = 16
+
+
+@dataclass(frozen=True, eq=False)
+class Shrunk:
+    """The outcome of :meth:`RegionBounds.obbt`: the tightened region (None when no point of it
+    scores ``>= level``) and a sound bound on it (``inf`` when none was computed)."""
+
+    region: Region | None
+    bound: float = math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,6 +112,12 @@ class RegionBounds:
         self.lps += 1
         res = self.vertex.solve(self.kernel, G)
         return None if res is None else (res[0], res[1])
+
+    def game_bound(self, G: NDArray[np.float64]) -> float:
+        """The vertex game ``G``'s sound bound (its LP's multipliers), ``inf`` if the LP failed."""
+        self.lps += 1
+        res = self.vertex.solve(self.kernel, G)
+        return math.inf if res is None else res[2]
 
     def local_search(self, x: NDArray[np.float64], rounds: int
                      ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
@@ -188,21 +203,32 @@ class RegionBounds:
         return Relaxed(b, lam, x / x.sum())
 
     # ---------------------------------------------------------------- tightening
-    def obbt(self, region: Region, level: float, prune: float = -math.inf) -> Region | None:
+    def obbt(self, region: Region, level: float, prune: float = -math.inf) -> Shrunk:
         """Optimality-based tightening: the region itself when nothing moved, a smaller one, or None
         when no point of it scores ``>= level`` (see the module docstring).  The rounds stop early
-        once the local bound (:mod:`.local`) of the region is at most ``prune``."""
+        once the local bound (:mod:`.local`) or the vertex game's bound of the region is at most
+        ``prune`` (the latter is returned: one LP that often saves a round of ``2 (m_1 + m_2)``).
+        Only the lower ends of the barycentric weights are used (:func:`~.simplices.shrink`), and
+        ends attained by an earlier LP's optimum are skipped (``skip_attained``)."""
         cur = region
         for _ in range(_OBBT_ROUNDS):
-            if cur is not region and self.local_bound(cur) <= prune:
-                break
-            W, G = self.vertex_game(cur)
+            if cur is not region:
+                if self.local_bound(cur) <= prune:
+                    break
+                W, G = self.vertex_game(cur)
+                bound = self.game_bound(G)
+                if bound <= prune:
+                    return Shrunk(cur, bound)
+            else:
+                W, G = self.vertex_game(cur)
             # the vertex game's polytope has the product structure (region vertex j) x (w_k):
             # member 0's "vertices" are the barycentric unit vectors, member 1's the w_k
             live = [a for a in range(self.m2) if cur.yup[a] > cur.ylo[a]]
             coords = [(0, j) for j in range(self.m1)] + [(1, a) for a in live]
-            ends = coordinate_ranges(self.vertex, self.kernel, [np.eye(self.m1), W], G, coords, level)
-            self.lps += 2 * len(coords)
+            runs = self.kernel.runs
+            ends = coordinate_ranges(self.vertex, self.kernel, [np.eye(self.m1), W], G, coords, level,
+                                     lower_only=(0,), skip_attained=True)
+            self.lps += self.kernel.runs - runs
             low = np.array([0.0 if e is None else max(e[0], 0.0) for e in ends[:self.m1]])
             ylo, yup = cur.ylo.copy(), cur.yup.copy()
             for e, a in zip(ends[self.m1:], live, strict=True):
@@ -210,7 +236,7 @@ class RegionBounds:
                     ylo[a] = max(ylo[a], e[0])
                     yup[a] = min(yup[a], e[1])
             if float(low.sum()) > 1.0 + 1e-9 or (ylo > yup).any() or not tighten_simplex(ylo, yup):
-                return None
+                return Shrunk(None)
             width0 = float((cur.yup - cur.ylo).sum())
             moved_x = float(low.sum())
             E = shrink(cur.E, low) if moved_x > 1e-6 else cur.E
@@ -220,7 +246,7 @@ class RegionBounds:
             cur = Region(E, ylo, yup)
             if moved_x < _OBBT_CONTINUE and moved_y < _OBBT_CONTINUE * width0:
                 break
-        return cur
+        return Shrunk(cur)
 
     def tighten_y(self, region: Region, level: float, lam: NDArray[np.float64] | None) -> Region | None:
         """Shrink the ``y``-box to the ``y`` that can score ``>= level`` with some ``x`` in the

@@ -161,11 +161,16 @@ class RegionSearch:
                 self.p.local_closes += 1
                 self.pruned_max = max(self.pruned_max, local)
                 continue
-            tight = self.p.obbt(region, self.best_value, self.prune_level())
+            shrunk = self.p.obbt(region, self.best_value, self.prune_level())
+            tight = shrunk.region
             if tight is not region:
                 self.pruned_max = max(self.pruned_max, self.best_value + SLACK)
             if tight is None:
                 continue
+            if shrunk.bound <= self.prune_level():   # the tightened region's vertex game closes it
+                self.pruned_max = max(self.pruned_max, shrunk.bound)
+                continue
+            bound = min(bound, shrunk.bound)
             local = self.p.local_bound(tight)
             if local <= self.prune_level():
                 self.p.local_closes += 1
