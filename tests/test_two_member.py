@@ -163,3 +163,49 @@ def test_method_is_checked_and_two_member_is_reachable() -> None:
         solve_stage_decentralized(Q, method="simplex")
     with pytest.raises(GameValidationError, match="two members"):
         solve_stage_decentralized(np.zeros((2, 2, 2, 2)), method="two-member")
+
+
+def test_stationary_points_are_those_where_no_first_order_ascent_exists() -> None:
+    # three independent facts about the KKT test that decides whether a polish is run:
+    # (1) the agreement stage at uniform play is a KKT point (the uniform adversary multiplier
+    #     gives every action of either member the payoff 1 / m^2, the value), derived on paper;
+    # (2) where one member's exact best response (SciPy's LP) strictly gains, the segment towards
+    #     it is a first-order ascent, so the point is not stationary;
+    # (3) where the test says stationary, SLSQP (a second algorithm) cannot gain from the point
+    from teamgames.decentralized.primal import Primal
+    from teamgames.decentralized.two_member.bounds import RegionBounds
+
+    for m in (2, 3):
+        Q = _agreement(m)
+        assert RegionBounds(Q).stationary([np.full(m, 1.0 / m), np.full(m, 1.0 / m)])
+    rng = np.random.default_rng(21)
+    seen = {True: 0, False: 0}
+    for _ in range(30):
+        Q = rng.uniform(size=(3, 3, 3))
+        p = RegionBounds(Q)
+        # a point from alternating best responses (often stationary) or a random one (rarely)
+        if rng.uniform() < 0.5:
+            _, x, y = p.local_search(rng.dirichlet(np.ones(3)), 10)
+        else:
+            x, y = rng.dirichlet(np.ones(3)), rng.dirichlet(np.ones(3))
+        v = float(np.einsum("a,abc,b->c", x, Q, y).min())
+        gain = max(_best_response_value(np.einsum("abc,b->ac", Q, y)),
+                   _best_response_value(np.einsum("a,abc->bc", x, Q))) - v
+        kkt = p.stationary([x, y])
+        seen[kkt] += 1
+        if gain > 1e-9:
+            assert not kkt
+        if kkt:
+            primal = Primal(Q)
+            assert primal.polish([x, y], max_iter=50) <= v + 1e-10
+    assert seen[True] >= 3 and seen[False] >= 3   # both cases were exercised
+
+
+def _best_response_value(R: np.ndarray) -> float:
+    """``max_x min_b x^T R[:, b]`` by SciPy's HiGHS."""
+    n, B = R.shape
+    res = linprog(np.r_[np.zeros(n), -1.0], A_ub=np.c_[-R.T, np.ones(B)], b_ub=np.zeros(B),
+                  A_eq=np.r_[np.ones(n), 0.0].reshape(1, -1), b_eq=[1.0],
+                  bounds=[(0, None)] * n + [(None, None)], method="highs")
+    assert res.status == 0
+    return -float(res.fun)

@@ -100,6 +100,7 @@ class RegionBounds:
         self.local: LocalBound | None = None
         self._centre: NDArray[np.float64] | None = None
         self.local_closes = 0
+        self.multipliers: list[NDArray[np.float64]] = []
 
     @property
     def failures(self) -> int:
@@ -114,33 +115,75 @@ class RegionBounds:
         return None if res is None else (res[0], res[1])
 
     def game_bound(self, G: NDArray[np.float64]) -> float:
-        """The vertex game ``G``'s sound bound (its LP's multipliers), ``inf`` if the LP failed."""
-        self.lps += 1
-        res = self.vertex.solve(self.kernel, G)
+        """The vertex game ``G``'s sound bound under its LP's multipliers (``inf`` if the LP failed)."""
+        res = self._solve(G)
         return math.inf if res is None else res[2]
 
-    def local_search(self, x: NDArray[np.float64], rounds: int
+    def known_bound(self, G: NDArray[np.float64]) -> float:
+        """The vertex game ``G``'s sound bound under the kept multipliers (no LP; ``inf`` if none)."""
+        return min((self.vertex.bound(G, lam) for lam in self.multipliers), default=math.inf)
+
+    def _solve(self, G: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        self.lps += 1
+        return self.vertex.solve(self.kernel, G)
+
+    def stationary(self, xs: list[NDArray[np.float64]], *, tol: float = 1e-12) -> bool:
+        """Whether ``(x, y)`` satisfies the first-order (KKT) conditions of ``max v  s.t.
+        v <= x^T Q_b y`` with *some* adversary multiplier (then a local ascent cannot move).
+
+        With ``v = min_b x^T Q_b y`` and ``A`` the actions ``b`` within ``tol`` of it, the conditions
+        ask for ``lambda`` in the simplex over ``A`` with ``(Q y) lambda <= v`` for every action of
+        the first member and ``(x^T Q) lambda <= v`` for every action of the second (both are then
+        equal to ``v`` on the strategies' supports, whose weighted sums are ``v``).  The least
+        violation is the matrix game ``min_lambda max_rows R lambda``, ``R`` those ``m_1 + m_2``
+        rows: one LP, whose sound bound is compared with ``v``.  Unlike
+        :meth:`..primal.Primal.is_kkt_point`, which tries the one multiplier of the second
+        member's best-response game, every multiplier is tried (at a kink of a pure best response
+        the multipliers are not unique).  Used only to skip a polish that could not gain.
+        """
+        x, y = xs
+        g = np.einsum("a,abc,b->c", x, self.Q, y)
+        v = float(g.min())
+        active = g <= v + tol
+        R = np.vstack([np.einsum("abc,b->ac", self.Q, y), np.einsum("a,abc->bc", x, self.Q)])[:, active]
+        res = self._solve(np.ascontiguousarray(R))
+        if res is None or not res[2] <= v + tol:
+            return False
+        lam = np.zeros(self.B)
+        lam[active] = res[1]
+        self.multipliers = [lam]   # the incumbent's multiplier bounds the regions around it
+        return True
+
+    def local_search(self, x: NDArray[np.float64], rounds: int, y: NDArray[np.float64] | None = None
                      ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """Alternating exact best responses from ``x``: ``(value, x, y)``, never decreasing.
 
-        ``y`` is first the exact LP best response to ``x``; a best-response LP that fails ends the
-        search (the value returned is always that of the strategies returned; ``-inf`` when no LP
-        was solved).
+        ``y`` is first the exact LP best response to ``x`` (unless given: a best response already
+        computed); a round stops as soon as the first member's best response gains nothing (the
+        pair is then a fixed point), and a best-response LP that fails ends the search (the value
+        returned is always that of the strategies returned; ``-inf`` when no LP was solved).
         """
-        res = self._game(np.einsum("a,abc->bc", x, self.Q))
-        if res is None:
-            return -math.inf, x, np.full(self.m2, 1.0 / self.m2)
-        y = res[0]
+        if y is None:
+            res = self._game(np.einsum("a,abc->bc", x, self.Q))
+            if res is None:
+                return -math.inf, x, np.full(self.m2, 1.0 / self.m2)
+            y = res[0]
         val = self.primal.value([x, y])
         for _ in range(rounds):
             rx = self._game(np.einsum("abc,b->ac", self.Q, y))
-            ry = None if rx is None else self._game(np.einsum("a,abc->bc", rx[0], self.Q))
-            if rx is None or ry is None:
+            if rx is None:
                 break
-            v2 = self.primal.value([rx[0], ry[0]])
+            v1 = self.primal.value([rx[0], y])
+            if v1 <= val + 1e-13:
+                break
+            x, val = rx[0], v1
+            ry = self._game(np.einsum("a,abc->bc", x, self.Q))
+            if ry is None:
+                break
+            v2 = self.primal.value([x, ry[0]])
             if v2 <= val + 1e-13:
                 break
-            x, y, val = rx[0], ry[0], v2
+            y, val = ry[0], v2
         return val, x, y
 
     def recentre(self, x: NDArray[np.float64]) -> None:
@@ -216,7 +259,9 @@ class RegionBounds:
                 if self.local_bound(cur) <= prune:
                     break
                 W, G = self.vertex_game(cur)
-                bound = self.game_bound(G)
+                bound = self.known_bound(G)
+                if bound > prune:
+                    bound = min(bound, self.game_bound(G))
                 if bound <= prune:
                     return Shrunk(cur, bound)
             else:
