@@ -127,3 +127,23 @@ def test_agreement_noise_agrees_with_the_general_search(seed: int) -> None:
     b = solve_stage_decentralized(Q, tol=TOL, method="general")
     assert a.status == "optimal" and b.status == "optimal"
     assert a.lower <= b.upper + 1e-12 and b.lower <= a.upper + 1e-12
+
+
+def test_pure_saddle_is_found_by_its_definition() -> None:
+    # the local bound is skipped at centres whose inner game has a pure saddle point (both optimal
+    # mixes pure: its multiplier is then constant); checked against brute force over all entries
+    from teamgames.decentralized.two_member.bounds import _pure_saddle
+
+    rng = np.random.default_rng(4)
+    found = 0
+    for _ in range(200):
+        R = rng.integers(0, 4, size=(3, 3)).astype(float)
+        saddles = [(a, b) for a in range(3) for b in range(3)
+                   if R[a, b] == R[a].min() and R[a, b] == R[:, b].max()]
+        b = _pure_saddle(R)
+        assert (b is None) == (not saddles)
+        if b is not None:   # b is the adversary's side of a saddle, and the value is the game's
+            found += 1
+            assert any(bb == b for _, bb in saddles)
+    assert found > 20
+    assert _pure_saddle(np.array([[1.0, 0.0], [0.0, 1.0]])) is None   # matching pennies

@@ -54,6 +54,8 @@ _Y_BOX_VERTICES = 256
 _OBBT_CONTINUE = 0.05
 # optimality-based tightening rounds per region (repeated while the region keeps shrinking)
 _OBBT_ROUNDS = 16
+# multipliers kept for bounds without an LP (the incumbent's KKT multiplier, the centre's saddle)
+_KEPT = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,7 +153,7 @@ class RegionBounds:
             return False
         lam = np.zeros(self.B)
         lam[active] = res[1]
-        self.multipliers = [lam]   # the incumbent's multiplier bounds the regions around it
+        self.keep(lam)   # the incumbent's multiplier bounds the regions around it
         return True
 
     def local_search(self, x: NDArray[np.float64], rounds: int, y: NDArray[np.float64] | None = None
@@ -196,9 +198,24 @@ class RegionBounds:
         """The local bound on ``region`` (``inf`` without one, e.g. at a degenerate centre)."""
         if self._centre is not None:
             x, self._centre = self._centre, None
-            res = self._game(np.einsum("a,abc->bc", x, self.Q))
-            self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
+            R = np.einsum("a,abc->bc", x, self.Q)
+            saddle = _pure_saddle(R)
+            if saddle is not None:
+                # both optimal mixes are pure: the multiplier is constant, the cubic bound linear,
+                # and the vertex game under that multiplier (kept, no LP) bounds every region at
+                # least as well
+                lam = np.zeros(self.B)
+                lam[saddle] = 1.0
+                self.keep(lam)
+                self.local = None
+            else:
+                res = self._game(R)
+                self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
         return math.inf if self.local is None else self.local.bound(region.V)
+
+    def keep(self, lam: NDArray[np.float64]) -> None:
+        """Keep ``lam`` among the multipliers tried on every region (:meth:`known_bound`)."""
+        self.multipliers = [lam, *self.multipliers[:_KEPT - 1]]
 
     # ---------------------------------------------------------------- relaxation
     def y_vertices(self, lo: NDArray[np.float64], up: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -225,7 +242,7 @@ class RegionBounds:
         _, G = self.vertex_game(region)
         local = math.inf
         if parent_lam is not None:
-            quick = self.vertex.bound(G, parent_lam)
+            quick = min(self.vertex.bound(G, parent_lam), self.known_bound(G))
             if quick <= level:
                 return Relaxed(quick, parent_lam, None)
             local = self.local_bound(region)
@@ -342,3 +359,16 @@ def _tighten_row(c: NDArray[np.float64], level: float, lo: NDArray[np.float64],
             if t > lo[a]:
                 lo[a] = min(t, 1.0)
     return bool((lo <= up).all())
+
+
+def _pure_saddle(R: NDArray[np.float64], tol: float = 1e-12) -> int | None:
+    """The adversary's action ``b`` of a pure saddle point of ``max_y min_b y^T R[:, b]`` (an
+    entry that is, to ``tol``, the smallest of its row and the largest of its column), or None.
+
+    Used only to choose between bounds (every multiplier gives a sound one)."""
+    a = int(np.argmax(R.min(axis=1)))
+    row = R[a]
+    for b in np.flatnonzero(row <= float(row.min()) + tol):
+        if float(row[b]) >= float(R[:, b].max()) - tol:
+            return int(b)
+    return None
