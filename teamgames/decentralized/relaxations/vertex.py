@@ -95,7 +95,11 @@ class VertexRelaxation:
                 masks.append(np.insert(bits, j, False, axis=1))
                 free.append(np.full(bits.shape[0], j))
             self._patterns[m] = (np.concatenate(masks), np.concatenate(free))
-        self._index: dict[int, tuple[NDArray[np.int32], NDArray[np.int32]]] = {}
+        # per game shape (K, B): the LP's constant arrays (column starts, row indices, cost,
+        # column and row bounds) and a buffer for its values
+        self._index: dict[tuple[int, int], tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64],
+                                                 NDArray[np.float64], NDArray[np.float64],
+                                                 NDArray[np.float64], NDArray[np.float64]]] = {}
         self._integrality: dict[int, NDArray[np.int32]] = {}
         self._mccormick: McCormickRelaxation | None = None
 
@@ -171,26 +175,27 @@ class VertexRelaxation:
         """
         K, B = G.shape
         hs = lp.highspy
-        idx = self._index.get(K)
+        idx = self._index.get((K, B))
         if idx is None:
-            start = np.concatenate([np.arange(K + 1) * (B + 1), [K * (B + 1) + B]]).astype(np.int32)
+            inf = lp.inf
+            start = (np.arange(K + 1) * (B + 1)).astype(np.int32)
             index = np.concatenate([np.tile(np.arange(B + 1), K), np.arange(B)]).astype(np.int32)
-            idx = self._index[K] = (start, index)
-        vals = np.empty((K, B + 1))
-        vals[:, :B] = -G
-        vals[:, B] = 1.0
-        cost = np.zeros(K + 1)
-        cost[K] = 1.0
-        inf = lp.inf
+            cost = np.zeros(K + 1)
+            cost[K] = 1.0
+            idx = self._index[K, B] = (
+                start, index, cost, np.concatenate([np.zeros(K), [-inf]]), np.concatenate([np.ones(K), [inf]]),
+                np.concatenate([np.full(B, -inf), [1.0]]), np.concatenate([np.zeros(B), [1.0]]))
+        # column-wise: K columns mu_k with entries -G[k, :] and 1, then the column v
+        vals = np.empty(K * (B + 1) + B)
+        grid = vals[:K * (B + 1)].reshape(K, B + 1)
+        np.negative(G, out=grid[:, :B])
+        grid[:, B] = 1.0
+        vals[K * (B + 1):] = 1.0
         h = lp.highs
         h.clearSolver()
-        # column-wise: K columns mu_k with entries -G[k, :] and 1, then the column v
         h.passModel(K + 1, B + 1, K * (B + 1) + B, int(hs.MatrixFormat.kColwise),
-                    int(hs.ObjSense.kMaximize), 0.0, cost,
-                    np.concatenate([np.zeros(K), [-inf]]), np.concatenate([np.ones(K), [inf]]),
-                    np.concatenate([np.full(B, -inf), [1.0]]), np.concatenate([np.zeros(B), [1.0]]),
-                    idx[0][:-1], idx[1], np.concatenate([vals.reshape(-1), np.ones(B)]),
-                    self.continuous(K + 1))
+                    int(hs.ObjSense.kMaximize), 0.0, idx[2], idx[3], idx[4], idx[5], idx[6],
+                    idx[0], idx[1], vals, self.continuous(K + 1))
         h.run()
         if lp.optimal():
             sol = h.getSolution()

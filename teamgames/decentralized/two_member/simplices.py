@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,10 +48,12 @@ class Region:
     ylo: NDArray[np.float64]
     yup: NDArray[np.float64]
 
-    @property
+    @cached_property
     def V(self) -> NDArray[np.float64]:
-        """The vertices as floats, one per row."""
-        return np.asarray(self.E, dtype=np.float64)
+        """The vertices as floats, one per row (converted once: read-only)."""
+        V = np.asarray(self.E, dtype=np.float64)
+        V.flags.writeable = False
+        return V
 
 
 def root_region(m1: int, m2: int) -> Region:
