@@ -101,11 +101,14 @@ class RegionSearch:
         p = self.p
         for x in [*starts, np.full(p.m1, 1.0 / p.m1)]:
             p.local_search(np.asarray(x, dtype=np.float64), _START_ROUNDS)
-        pure = [p.local_search(x, 0) for x in np.eye(p.m1)]
-        k = int(np.argmax([v for v, _, _ in pure]))
-        p.local_search(pure[k][1], _LOCAL_ROUNDS, pure[k][2])   # from the best of them
+        kkt = self.best_value if p.stationary(self.best) else -math.inf
+        if kkt == -math.inf:
+            pure = [p.local_search(x, 0) for x in np.eye(p.m1)]
+            k = int(np.argmax([v for v, _, _ in pure]))
+            p.local_search(pure[k][1], _LOCAL_ROUNDS, pure[k][2])   # from the best of them
         self.push(root_region(p.m1, p.m2), None, math.inf)
-        if self.heap and self.heap[0][2] - self.best_value > self.target and not self.p.stationary(self.best):
+        if self.heap and self.heap[0][2] - self.best_value > self.target and not (
+                self.best_value == kkt or self.p.stationary(self.best)):
             # the best responses did not close the root: polish the best point found (unless it
             # is a KKT point, where the local ascent cannot move)
             self.primal.polish(self.best, max_iter=_POLISH_ITER)
