@@ -209,3 +209,47 @@ def _best_response_value(R: np.ndarray) -> float:
                   bounds=[(0, None)] * n + [(None, None)], method="highs")
     assert res.status == 0
     return -float(res.fun)
+
+
+def _simplex_grid(m: int, steps: int) -> np.ndarray:
+    """The points of ``Delta(m)`` whose coordinates are multiples of ``1/steps``."""
+    pts = [c + (steps - sum(c),) for c in itertools.product(range(steps + 1), repeat=m - 1)
+           if sum(c) <= steps]
+    return np.array(pts, dtype=float) / steps
+
+
+@pytest.mark.parametrize("dims", [(2, 3), (3, 3)])
+def test_filtered_tightening_keeps_every_profile_and_forgoes_nothing(dims: tuple[int, int]) -> None:
+    # the two-member search's tightening asks coordinate_ranges for lower ends only on member 0 and
+    # skips ends an earlier LP's optimum attains: every grid profile scoring at least the level
+    # stays inside the ranges (brute force), each lower end agrees with the unfiltered call's to
+    # 1e-9, and fewer LPs are run
+    from teamgames.decentralized.lp import LPKernel
+    from teamgames.decentralized.relaxations import VertexRelaxation
+    from teamgames.decentralized.tightening import coordinate_ranges
+
+    rng = np.random.default_rng(31 + sum(dims))
+    lp = LPKernel()
+    grids = [_simplex_grid(m, 24) for m in dims]
+    saved = 0
+    for _ in range(6):
+        Q = rng.uniform(size=(*dims, 3))
+        vals = np.einsum("ga,hc,acb->ghb", grids[0], grids[1], Q).min(axis=2)
+        level = float(np.quantile(vals, 0.9))
+        vr = VertexRelaxation(Q)
+        Vs, G = vr.game([np.zeros(m) for m in dims], [np.ones(m) for m in dims])
+        coords = [(k, c) for k in range(2) for c in range(dims[k])]
+        runs = lp.runs
+        full = coordinate_ranges(vr, lp, Vs, G, coords, level)
+        runs_full, runs = lp.runs - runs, lp.runs
+        filt = coordinate_ranges(vr, lp, Vs, G, coords, level, lower_only=(0,), skip_attained=True)
+        saved += runs_full - (lp.runs - runs)
+        g0, g1 = np.nonzero(vals >= level)
+        for (k, c), r, r_full in zip(coords, filt, full, strict=True):
+            assert r is not None and r_full is not None
+            pts = grids[k][g0 if k == 0 else g1, c]
+            assert r[0] <= pts.min() and pts.max() <= r[1]
+            assert abs(r[0] - r_full[0]) <= 1e-9
+            if k == 1:
+                assert abs(r[1] - r_full[1]) <= 1e-9
+    assert saved >= 6 * dims[0]   # at least the upper ends of member 0 were not solved for

@@ -21,8 +21,11 @@ Parts:
 * :mod:`.simplices` -- the regions (exact rational simplices of ``x`` with a box on ``y``) and their
   splits: bisection, the omega-subdivision at the incumbent (Horst & Tuy 1996), shrinking.
 * :mod:`.bounds` -- a region's certified bound (the vertex game of
-  :mod:`teamgames.decentralized.relaxations.vertex`, certified by the adversary's multipliers),
-  optimality- and feasibility-based tightening, exact best responses.
+  :mod:`teamgames.decentralized.relaxations.vertex`, certified by the adversary's multipliers,
+  and the multipliers kept from the incumbent's KKT test and the local bound's centre, tried on
+  every region without an LP), optimality-based tightening (filtered as in Gleixner et al. 2017,
+  and stopped as soon as the shrunk region's vertex game closes it) and feasibility-based
+  tightening, exact best responses.
 * :mod:`.local` -- a second-order bound around the incumbent (the adversary's mix followed as a
   quadratic function of ``x``), which closes the cluster of regions around a nondegenerate mixed
   optimum in one test; the search keeps the smaller of it and the vertex game's bound.
