@@ -109,7 +109,8 @@ def propagate(lows: Box, ups: Box, orders: Sequence[Order]) -> bool:
 def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArray[np.float64]],
                       G: NDArray[np.float64], coords: Sequence[tuple[int, int]], level: float, *,
                       columns: NDArray[np.int64] | None = None, lower_only: Collection[int] = (),
-                      skip_attained: bool = False) -> list[tuple[float, float] | None]:
+                      skip_attained: bool = False, feasible: Sequence[NDArray[np.float64]] = ()
+                      ) -> list[tuple[float, float] | None]:
     """Sound bounds on each ``x_i(a)`` over the profiles of the box that score at least ``level``.
 
     Optimality-based bound tightening on the vertex game ``G`` (vertex profiles ``Vs``): if
@@ -135,7 +136,9 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     an earlier LP of the sequence (a point of the same polytope) is not solved for: the LP could
     not move it past that point, so the trivial end ``min_k c_k`` (or ``max_k c_k``) is reported
     (the filtering of Gleixner, Berthold, Mueller & Weltge 2017, "Three enhancements for
-    optimization-based bound tightening", J. Global Optim. 67).  Either only forgoes a tightening.
+    optimization-based bound tightening", J. Global Optim. 67).  ``feasible`` adds points of the
+    polytope known beforehand (``mu`` over the LP's columns, e.g. the incumbent's).  Either only
+    forgoes a tightening.
     """
     B = G.shape[1]
     sizes = [V.shape[0] for V in Vs]
@@ -161,7 +164,7 @@ def coordinate_ranges(vertex: VertexRelaxation, lp: LPKernel, Vs: Sequence[NDArr
     err = vertex.margin + (B + 8) * EPS * (abs(level) + float(np.abs(G).max()))
     cols = np.arange(K, dtype=np.int32)
     out: list[tuple[float, float] | None] = []
-    optima: list[NDArray[np.float64]] = []   # LP optima so far (mu over the LP's columns)
+    optima = [np.asarray(p, dtype=np.float64) for p in feasible]   # points of the polytope so far
     for i, a in coords:
         shape = [1] * len(sizes)
         shape[i] = sizes[i]

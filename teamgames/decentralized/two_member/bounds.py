@@ -286,14 +286,19 @@ class RegionBounds:
             # the vertex game's polytope has the product structure (region vertex j) x (w_k):
             # member 0's "vertices" are the barycentric unit vectors, member 1's the w_k
             live = [a for a in range(self.m2) if cur.yup[a] > cur.ylo[a]]
-            coords = [(0, j) for j in range(self.m1)] + [(1, a) for a in live]
+            # the second member's coordinates first: their LPs' optima often put no weight on
+            # some region vertices, and then those weights' lower ends are skipped (attained)
+            coords = [(1, a) for a in live] + [(0, j) for j in range(self.m1)]
             runs = self.kernel.runs
+            seed = self._incumbent_weights(cur, W)
             ends = coordinate_ranges(self.vertex, self.kernel, [np.eye(self.m1), W], G, coords, level,
-                                     lower_only=(0,), skip_attained=True)
+                                     lower_only=(0,), skip_attained=True,
+                                     feasible=() if seed is None else (seed,))
             self.lps += self.kernel.runs - runs
-            low = np.array([0.0 if e is None else max(e[0], 0.0) for e in ends[:self.m1]])
+            nl = len(live)
+            low = np.array([0.0 if e is None else max(e[0], 0.0) for e in ends[nl:]])
             ylo, yup = cur.ylo.copy(), cur.yup.copy()
-            for e, a in zip(ends[self.m1:], live, strict=True):
+            for e, a in zip(ends[:nl], live, strict=True):
                 if e is not None:
                     ylo[a] = max(ylo[a], e[0])
                     yup[a] = min(yup[a], e[1])
@@ -309,6 +314,28 @@ class RegionBounds:
             if moved_x < _OBBT_CONTINUE and moved_y < _OBBT_CONTINUE * width0:
                 break
         return Shrunk(cur)
+
+    def _incumbent_weights(self, region: Region, W: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The incumbent ``(x, y)`` as weights on the vertex game's profiles ``(j, k)``: ``x``'s
+        barycentric weights in the region times the ``y``-point ``w_k = y`` (None when ``y`` is
+        not one of the points or ``x`` is outside the region).  It scores the level, so it is a
+        point of the tightening LPs' polytope (used only to skip LPs)."""
+        if self.primal.best is None:
+            return None
+        x, y = self.primal.best
+        hit = np.flatnonzero(np.abs(W - y).max(axis=1) <= 0.0)
+        if hit.size == 0:
+            return None
+        try:
+            alpha = np.linalg.solve(region.V.T, x)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.isfinite(alpha).all() or (alpha < -1e-12).any():
+            return None
+        alpha = np.clip(alpha, 0.0, None)
+        mu = np.zeros((self.m1, W.shape[0]))
+        mu[:, hit[0]] = alpha / alpha.sum()
+        return mu.reshape(-1)
 
     def tighten_y(self, region: Region, level: float, lam: NDArray[np.float64] | None) -> Region | None:
         """Shrink the ``y``-box to the ``y`` that can score ``>= level`` with some ``x`` in the
