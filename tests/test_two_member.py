@@ -253,3 +253,24 @@ def test_filtered_tightening_keeps_every_profile_and_forgoes_nothing(dims: tuple
             if k == 1:
                 assert abs(r[1] - r_full[1]) <= 1e-9
     assert saved >= 6 * dims[0]   # at least the upper ends of member 0 were not solved for
+
+
+def test_shrink_is_the_exact_sub_simplex() -> None:
+    # the vertices of {sum_j mu_j e_j : mu >= q} are sum_j q_j e_j + (1 - sum q) e_i, computed here
+    # directly in Fractions (q = the lower bounds rounded down to multiples of 2^-40), against the
+    # integer arithmetic of shrink, on chains of shrinks and bisections
+    from teamgames.decentralized.two_member.simplices import bisect, root_region, shrink
+
+    rng = np.random.default_rng(12)
+    for m in (2, 3, 4):
+        E = root_region(m, m).E
+        for _ in range(15):
+            low = rng.dirichlet(np.ones(m)) * rng.uniform(0.0, 0.9) * (rng.uniform(size=m) > 0.3)
+            q = [Fraction(int(np.floor(v * 2**40)), 2**40) for v in low]
+            rest = 1 - sum(q, Fraction(0))
+            base = [sum((q[j] * E[j][c] for j in range(m)), Fraction(0)) for c in range(m)]
+            expect = [[base[c] + rest * E[i][c] for c in range(m)] for i in range(m)]
+            got = shrink(E, low)
+            assert got.tolist() == expect
+            halves = bisect(got)
+            E = got if halves is None or rng.uniform() < 0.5 else halves[int(rng.integers(2))]

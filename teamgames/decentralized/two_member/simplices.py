@@ -150,10 +150,20 @@ def shrink(E: NDArray[np.object_], low: NDArray[np.float64]) -> NDArray[np.objec
     >>> shrink(root_region(2, 2).E, np.array([0.5, 0.25])).tolist()
     [[Fraction(3, 4), Fraction(1, 4)], [Fraction(1, 2), Fraction(1, 2)]]
     """
-    q = [Fraction(math.floor(float(v) * _GRID), _GRID) if v > 0 else Fraction(0) for v in low]
+    k = [math.floor(float(v) * _GRID) if v > 0 else 0 for v in low]
+    if sum(k) < _GRID:
+        # in integers over a common denominator D of the vertices: with q_j = k_j / 2^40 the
+        # vertex i is (sum_j k_j N_j + (2^40 - sum k) N_i) / (2^40 D), N = D E
+        F = [[Fraction(f) for f in row] for row in E]
+        D = math.lcm(*(f.denominator for row in F for f in row))
+        N = [[f.numerator * (D // f.denominator) for f in row] for row in F]
+        cols = range(E.shape[1])
+        base = [sum(kj * Nj[c] for kj, Nj in zip(k, N, strict=True)) for c in cols]
+        rest, den = _GRID - sum(k), _GRID * D
+        return np.array([[Fraction(base[c] + rest * Ni[c], den) for c in cols] for Ni in N], dtype=object)
+    q = [Fraction(kj, _GRID) for kj in k]
     total = sum(q, Fraction(0))
-    if total >= 1:
-        q = [v * Fraction(_GRID - 1, _GRID) / total for v in q]
-        total = sum(q, Fraction(0))
-    base = _combination(E, q)
-    return np.array([base + (1 - total) * E[i] for i in range(E.shape[0])], dtype=object)
+    q = [v * Fraction(_GRID - 1, _GRID) / total for v in q]
+    total = sum(q, Fraction(0))
+    base_f = _combination(E, q)
+    return np.array([base_f + (1 - total) * E[i] for i in range(E.shape[0])], dtype=object)
