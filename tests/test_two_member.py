@@ -163,3 +163,114 @@ def test_method_is_checked_and_two_member_is_reachable() -> None:
         solve_stage_decentralized(Q, method="simplex")
     with pytest.raises(GameValidationError, match="two members"):
         solve_stage_decentralized(np.zeros((2, 2, 2, 2)), method="two-member")
+
+
+def test_stationary_points_are_those_where_no_first_order_ascent_exists() -> None:
+    # three independent facts about the KKT test that decides whether a polish is run:
+    # (1) the agreement stage at uniform play is a KKT point (the uniform adversary multiplier
+    #     gives every action of either member the payoff 1 / m^2, the value), derived on paper;
+    # (2) where one member's exact best response (SciPy's LP) strictly gains, the segment towards
+    #     it is a first-order ascent, so the point is not stationary;
+    # (3) where the test says stationary, SLSQP (a second algorithm) cannot gain from the point
+    from teamgames.decentralized.primal import Primal
+    from teamgames.decentralized.two_member.bounds import RegionBounds
+
+    for m in (2, 3):
+        Q = _agreement(m)
+        assert RegionBounds(Q).stationary([np.full(m, 1.0 / m), np.full(m, 1.0 / m)])
+    rng = np.random.default_rng(21)
+    seen = {True: 0, False: 0}
+    for _ in range(30):
+        Q = rng.uniform(size=(3, 3, 3))
+        p = RegionBounds(Q)
+        # a point from alternating best responses (often stationary) or a random one (rarely)
+        if rng.uniform() < 0.5:
+            _, x, y = p.local_search(rng.dirichlet(np.ones(3)), 10)
+        else:
+            x, y = rng.dirichlet(np.ones(3)), rng.dirichlet(np.ones(3))
+        v = float(np.einsum("a,abc,b->c", x, Q, y).min())
+        gain = max(_best_response_value(np.einsum("abc,b->ac", Q, y)),
+                   _best_response_value(np.einsum("a,abc->bc", x, Q))) - v
+        kkt = p.stationary([x, y])
+        seen[kkt] += 1
+        if gain > 1e-9:
+            assert not kkt
+        if kkt:
+            primal = Primal(Q)
+            assert primal.polish([x, y], max_iter=50) <= v + 1e-10
+    assert seen[True] >= 3 and seen[False] >= 3   # both cases were exercised
+
+
+def _best_response_value(R: np.ndarray) -> float:
+    """``max_x min_b x^T R[:, b]`` by SciPy's HiGHS."""
+    n, B = R.shape
+    res = linprog(np.r_[np.zeros(n), -1.0], A_ub=np.c_[-R.T, np.ones(B)], b_ub=np.zeros(B),
+                  A_eq=np.r_[np.ones(n), 0.0].reshape(1, -1), b_eq=[1.0],
+                  bounds=[(0, None)] * n + [(None, None)], method="highs")
+    assert res.status == 0
+    return -float(res.fun)
+
+
+def _simplex_grid(m: int, steps: int) -> np.ndarray:
+    """The points of ``Delta(m)`` whose coordinates are multiples of ``1/steps``."""
+    pts = [c + (steps - sum(c),) for c in itertools.product(range(steps + 1), repeat=m - 1)
+           if sum(c) <= steps]
+    return np.array(pts, dtype=float) / steps
+
+
+@pytest.mark.parametrize("dims", [(2, 3), (3, 3)])
+def test_filtered_tightening_keeps_every_profile_and_forgoes_nothing(dims: tuple[int, int]) -> None:
+    # the two-member search's tightening asks coordinate_ranges for lower ends only on member 0 and
+    # skips ends an earlier LP's optimum attains: every grid profile scoring at least the level
+    # stays inside the ranges (brute force), each lower end agrees with the unfiltered call's to
+    # 1e-9, and fewer LPs are run
+    from teamgames.decentralized.lp import LPKernel
+    from teamgames.decentralized.relaxations import VertexRelaxation
+    from teamgames.decentralized.tightening import coordinate_ranges
+
+    rng = np.random.default_rng(31 + sum(dims))
+    lp = LPKernel()
+    grids = [_simplex_grid(m, 24) for m in dims]
+    saved = 0
+    for _ in range(6):
+        Q = rng.uniform(size=(*dims, 3))
+        vals = np.einsum("ga,hc,acb->ghb", grids[0], grids[1], Q).min(axis=2)
+        level = float(np.quantile(vals, 0.9))
+        vr = VertexRelaxation(Q)
+        Vs, G = vr.game([np.zeros(m) for m in dims], [np.ones(m) for m in dims])
+        coords = [(k, c) for k in range(2) for c in range(dims[k])]
+        runs = lp.runs
+        full = coordinate_ranges(vr, lp, Vs, G, coords, level)
+        runs_full, runs = lp.runs - runs, lp.runs
+        filt = coordinate_ranges(vr, lp, Vs, G, coords, level, lower_only=(0,), skip_attained=True)
+        saved += runs_full - (lp.runs - runs)
+        g0, g1 = np.nonzero(vals >= level)
+        for (k, c), r, r_full in zip(coords, filt, full, strict=True):
+            assert r is not None and r_full is not None
+            pts = grids[k][g0 if k == 0 else g1, c]
+            assert r[0] <= pts.min() and pts.max() <= r[1]
+            assert abs(r[0] - r_full[0]) <= 1e-9
+            if k == 1:
+                assert abs(r[1] - r_full[1]) <= 1e-9
+    assert saved >= 6 * dims[0]   # at least the upper ends of member 0 were not solved for
+
+
+def test_shrink_is_the_exact_sub_simplex() -> None:
+    # the vertices of {sum_j mu_j e_j : mu >= q} are sum_j q_j e_j + (1 - sum q) e_i, computed here
+    # directly in Fractions (q = the lower bounds rounded down to multiples of 2^-40), against the
+    # integer arithmetic of shrink, on chains of shrinks and bisections
+    from teamgames.decentralized.two_member.simplices import bisect, root_region, shrink
+
+    rng = np.random.default_rng(12)
+    for m in (2, 3, 4):
+        E = root_region(m, m).E
+        for _ in range(15):
+            low = rng.dirichlet(np.ones(m)) * rng.uniform(0.0, 0.9) * (rng.uniform(size=m) > 0.3)
+            q = [Fraction(int(np.floor(v * 2**40)), 2**40) for v in low]
+            rest = 1 - sum(q, Fraction(0))
+            base = [sum((q[j] * E[j][c] for j in range(m)), Fraction(0)) for c in range(m)]
+            expect = [[base[c] + rest * E[i][c] for c in range(m)] for i in range(m)]
+            got = shrink(E, low)
+            assert got.tolist() == expect
+            halves = bisect(got)
+            E = got if halves is None or rng.uniform() < 0.5 else halves[int(rng.integers(2))]

@@ -41,7 +41,7 @@ from ..tightening import coordinate_ranges, tighten_simplex
 from .local import LocalBound, local_bound
 from .simplices import Region, shrink
 
-__all__ = ["SLACK", "Relaxed", "RegionBounds"]
+__all__ = ["SLACK", "Relaxed", "RegionBounds", "Shrunk"]
 
 #: Directed slack of the feasibility-based tightening, in normalized payoff units ([0, 1]); far
 #: above the rounding of the O(1) sums it covers.
@@ -54,6 +54,17 @@ _Y_BOX_VERTICES = 256
 _OBBT_CONTINUE = 0.05
 # optimality-based tightening rounds per region (repeated while the region keeps shrinking)
 _OBBT_ROUNDS = 16
+# multipliers kept for bounds without an LP (the incumbent's KKT multiplier, the centre's saddle)
+_KEPT = 4
+
+
+@dataclass(frozen=True, eq=False)
+class Shrunk:
+    """The outcome of :meth:`RegionBounds.obbt`: the tightened region (None when no point of it
+    scores ``>= level``) and a sound bound on it (``inf`` when none was computed)."""
+
+    region: Region | None
+    bound: float = math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +102,7 @@ class RegionBounds:
         self.local: LocalBound | None = None
         self._centre: NDArray[np.float64] | None = None
         self.local_closes = 0
+        self.multipliers: list[NDArray[np.float64]] = []
 
     @property
     def failures(self) -> int:
@@ -104,28 +116,76 @@ class RegionBounds:
         res = self.vertex.solve(self.kernel, G)
         return None if res is None else (res[0], res[1])
 
-    def local_search(self, x: NDArray[np.float64], rounds: int
+    def game_bound(self, G: NDArray[np.float64]) -> float:
+        """The vertex game ``G``'s sound bound under its LP's multipliers (``inf`` if the LP failed)."""
+        res = self._solve(G)
+        return math.inf if res is None else res[2]
+
+    def known_bound(self, G: NDArray[np.float64]) -> float:
+        """The vertex game ``G``'s sound bound under the kept multipliers (no LP; ``inf`` if none)."""
+        return min((self.vertex.bound(G, lam) for lam in self.multipliers), default=math.inf)
+
+    def _solve(self, G: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        self.lps += 1
+        return self.vertex.solve(self.kernel, G)
+
+    def stationary(self, xs: list[NDArray[np.float64]], *, tol: float = 1e-12) -> bool:
+        """Whether ``(x, y)`` satisfies the first-order (KKT) conditions of ``max v  s.t.
+        v <= x^T Q_b y`` with *some* adversary multiplier (then a local ascent cannot move).
+
+        With ``v = min_b x^T Q_b y`` and ``A`` the actions ``b`` within ``tol`` of it, the conditions
+        ask for ``lambda`` in the simplex over ``A`` with ``(Q y) lambda <= v`` for every action of
+        the first member and ``(x^T Q) lambda <= v`` for every action of the second (both are then
+        equal to ``v`` on the strategies' supports, whose weighted sums are ``v``).  The least
+        violation is the matrix game ``min_lambda max_rows R lambda``, ``R`` those ``m_1 + m_2``
+        rows: one LP, whose sound bound is compared with ``v``.  Unlike
+        :meth:`..primal.Primal.is_kkt_point`, which tries the one multiplier of the second
+        member's best-response game, every multiplier is tried (at a kink of a pure best response
+        the multipliers are not unique).  Used only to skip a polish that could not gain.
+        """
+        x, y = xs
+        g = np.einsum("a,abc,b->c", x, self.Q, y)
+        v = float(g.min())
+        active = g <= v + tol
+        R = np.vstack([np.einsum("abc,b->ac", self.Q, y), np.einsum("a,abc->bc", x, self.Q)])[:, active]
+        res = self._solve(np.ascontiguousarray(R))
+        if res is None or not res[2] <= v + tol:
+            return False
+        lam = np.zeros(self.B)
+        lam[active] = res[1]
+        self.keep(lam)   # the incumbent's multiplier bounds the regions around it
+        return True
+
+    def local_search(self, x: NDArray[np.float64], rounds: int, y: NDArray[np.float64] | None = None
                      ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """Alternating exact best responses from ``x``: ``(value, x, y)``, never decreasing.
 
-        ``y`` is first the exact LP best response to ``x``; a best-response LP that fails ends the
-        search (the value returned is always that of the strategies returned; ``-inf`` when no LP
-        was solved).
+        ``y`` is first the exact LP best response to ``x`` (unless given: a best response already
+        computed); a round stops as soon as the first member's best response gains nothing (the
+        pair is then a fixed point), and a best-response LP that fails ends the search (the value
+        returned is always that of the strategies returned; ``-inf`` when no LP was solved).
         """
-        res = self._game(np.einsum("a,abc->bc", x, self.Q))
-        if res is None:
-            return -math.inf, x, np.full(self.m2, 1.0 / self.m2)
-        y = res[0]
+        if y is None:
+            res = self._game(np.einsum("a,abc->bc", x, self.Q))
+            if res is None:
+                return -math.inf, x, np.full(self.m2, 1.0 / self.m2)
+            y = res[0]
         val = self.primal.value([x, y])
         for _ in range(rounds):
             rx = self._game(np.einsum("abc,b->ac", self.Q, y))
-            ry = None if rx is None else self._game(np.einsum("a,abc->bc", rx[0], self.Q))
-            if rx is None or ry is None:
+            if rx is None:
                 break
-            v2 = self.primal.value([rx[0], ry[0]])
+            v1 = self.primal.value([rx[0], y])
+            if v1 <= val + 1e-13:
+                break
+            x, val = rx[0], v1
+            ry = self._game(np.einsum("a,abc->bc", x, self.Q))
+            if ry is None:
+                break
+            v2 = self.primal.value([x, ry[0]])
             if v2 <= val + 1e-13:
                 break
-            x, y, val = rx[0], ry[0], v2
+            y, val = ry[0], v2
         return val, x, y
 
     def recentre(self, x: NDArray[np.float64]) -> None:
@@ -138,9 +198,24 @@ class RegionBounds:
         """The local bound on ``region`` (``inf`` without one, e.g. at a degenerate centre)."""
         if self._centre is not None:
             x, self._centre = self._centre, None
-            res = self._game(np.einsum("a,abc->bc", x, self.Q))
-            self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
+            R = np.einsum("a,abc->bc", x, self.Q)
+            saddle = _pure_saddle(R)
+            if saddle is not None:
+                # both optimal mixes are pure: the multiplier is constant, the cubic bound linear,
+                # and the vertex game under that multiplier (kept, no LP) bounds every region at
+                # least as well
+                lam = np.zeros(self.B)
+                lam[saddle] = 1.0
+                self.keep(lam)
+                self.local = None
+            else:
+                res = self._game(R)
+                self.local = None if res is None else local_bound(self.Q, x, res[0], res[1])
         return math.inf if self.local is None else self.local.bound(region.V)
+
+    def keep(self, lam: NDArray[np.float64]) -> None:
+        """Keep ``lam`` among the multipliers tried on every region (:meth:`known_bound`)."""
+        self.multipliers = [lam, *self.multipliers[:_KEPT - 1]]
 
     # ---------------------------------------------------------------- relaxation
     def y_vertices(self, lo: NDArray[np.float64], up: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -167,7 +242,7 @@ class RegionBounds:
         _, G = self.vertex_game(region)
         local = math.inf
         if parent_lam is not None:
-            quick = self.vertex.bound(G, parent_lam)
+            quick = min(self.vertex.bound(G, parent_lam), self.known_bound(G))
             if quick <= level:
                 return Relaxed(quick, parent_lam, None)
             local = self.local_bound(region)
@@ -188,29 +263,47 @@ class RegionBounds:
         return Relaxed(b, lam, x / x.sum())
 
     # ---------------------------------------------------------------- tightening
-    def obbt(self, region: Region, level: float, prune: float = -math.inf) -> Region | None:
+    def obbt(self, region: Region, level: float, prune: float = -math.inf) -> Shrunk:
         """Optimality-based tightening: the region itself when nothing moved, a smaller one, or None
         when no point of it scores ``>= level`` (see the module docstring).  The rounds stop early
-        once the local bound (:mod:`.local`) of the region is at most ``prune``."""
+        once the local bound (:mod:`.local`) or the vertex game's bound of the region is at most
+        ``prune`` (the latter is returned: one LP that often saves a round of ``2 (m_1 + m_2)``).
+        Only the lower ends of the barycentric weights are used (:func:`~.simplices.shrink`), and
+        ends attained by an earlier LP's optimum are skipped (``skip_attained``)."""
         cur = region
         for _ in range(_OBBT_ROUNDS):
-            if cur is not region and self.local_bound(cur) <= prune:
-                break
-            W, G = self.vertex_game(cur)
+            if cur is not region:
+                if self.local_bound(cur) <= prune:
+                    break
+                W, G = self.vertex_game(cur)
+                bound = self.known_bound(G)
+                if bound > prune:
+                    bound = min(bound, self.game_bound(G))
+                if bound <= prune:
+                    return Shrunk(cur, bound)
+            else:
+                W, G = self.vertex_game(cur)
             # the vertex game's polytope has the product structure (region vertex j) x (w_k):
             # member 0's "vertices" are the barycentric unit vectors, member 1's the w_k
             live = [a for a in range(self.m2) if cur.yup[a] > cur.ylo[a]]
-            coords = [(0, j) for j in range(self.m1)] + [(1, a) for a in live]
-            ends = coordinate_ranges(self.vertex, self.kernel, [np.eye(self.m1), W], G, coords, level)
-            self.lps += 2 * len(coords)
-            low = np.array([0.0 if e is None else max(e[0], 0.0) for e in ends[:self.m1]])
+            # the second member's coordinates first: their LPs' optima often put no weight on
+            # some region vertices, and then those weights' lower ends are skipped (attained)
+            coords = [(1, a) for a in live] + [(0, j) for j in range(self.m1)]
+            runs = self.kernel.runs
+            seed = self._incumbent_weights(cur, W)
+            ends = coordinate_ranges(self.vertex, self.kernel, [np.eye(self.m1), W], G, coords, level,
+                                     lower_only=(0,), skip_attained=True,
+                                     feasible=() if seed is None else (seed,))
+            self.lps += self.kernel.runs - runs
+            nl = len(live)
+            low = np.array([0.0 if e is None else max(e[0], 0.0) for e in ends[nl:]])
             ylo, yup = cur.ylo.copy(), cur.yup.copy()
-            for e, a in zip(ends[self.m1:], live, strict=True):
+            for e, a in zip(ends[:nl], live, strict=True):
                 if e is not None:
                     ylo[a] = max(ylo[a], e[0])
                     yup[a] = min(yup[a], e[1])
             if float(low.sum()) > 1.0 + 1e-9 or (ylo > yup).any() or not tighten_simplex(ylo, yup):
-                return None
+                return Shrunk(None)
             width0 = float((cur.yup - cur.ylo).sum())
             moved_x = float(low.sum())
             E = shrink(cur.E, low) if moved_x > 1e-6 else cur.E
@@ -220,7 +313,29 @@ class RegionBounds:
             cur = Region(E, ylo, yup)
             if moved_x < _OBBT_CONTINUE and moved_y < _OBBT_CONTINUE * width0:
                 break
-        return cur
+        return Shrunk(cur)
+
+    def _incumbent_weights(self, region: Region, W: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The incumbent ``(x, y)`` as weights on the vertex game's profiles ``(j, k)``: ``x``'s
+        barycentric weights in the region times the ``y``-point ``w_k = y`` (None when ``y`` is
+        not one of the points or ``x`` is outside the region).  It scores the level, so it is a
+        point of the tightening LPs' polytope (used only to skip LPs)."""
+        if self.primal.best is None:
+            return None
+        x, y = self.primal.best
+        hit = np.flatnonzero(np.abs(W - y).max(axis=1) <= 0.0)
+        if hit.size == 0:
+            return None
+        try:
+            alpha = np.linalg.solve(region.V.T, x)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.isfinite(alpha).all() or (alpha < -1e-12).any():
+            return None
+        alpha = np.clip(alpha, 0.0, None)
+        mu = np.zeros((self.m1, W.shape[0]))
+        mu[:, hit[0]] = alpha / alpha.sum()
+        return mu.reshape(-1)
 
     def tighten_y(self, region: Region, level: float, lam: NDArray[np.float64] | None) -> Region | None:
         """Shrink the ``y``-box to the ``y`` that can score ``>= level`` with some ``x`` in the
@@ -271,3 +386,16 @@ def _tighten_row(c: NDArray[np.float64], level: float, lo: NDArray[np.float64],
             if t > lo[a]:
                 lo[a] = min(t, 1.0)
     return bool((lo <= up).all())
+
+
+def _pure_saddle(R: NDArray[np.float64], tol: float = 1e-12) -> int | None:
+    """The adversary's action ``b`` of a pure saddle point of ``max_y min_b y^T R[:, b]`` (an
+    entry that is, to ``tol``, the smallest of its row and the largest of its column), or None.
+
+    Used only to choose between bounds (every multiplier gives a sound one)."""
+    a = int(np.argmax(R.min(axis=1)))
+    row = R[a]
+    for b in np.flatnonzero(row <= float(row.min()) + tol):
+        if float(row[b]) >= float(R[:, b].max()) - tol:
+            return int(b)
+    return None
