@@ -1,4 +1,11 @@
-"""Shared test configuration: a non-interactive matplotlib backend and hypothesis profiles."""
+"""Shared test configuration: a non-interactive matplotlib backend and hypothesis profiles.
+
+Profiles: ``ci`` (the default: the full run, ``python -m pytest``), ``dev``, and ``fast``, which
+the edit-test loop ``python -m pytest -m "not slow"`` loads unless ``HYPOTHESIS_PROFILE`` names
+one.  Tests that ask for more examples than the profile's default write
+``@settings(max_examples=examples(N))`` (``strategies.examples``): ``N`` in a ``ci`` run, scaled
+down with the profile in the fast loop.
+"""
 
 import os
 import sys
@@ -11,10 +18,20 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import pytest  # noqa: E402
 from hypothesis import HealthCheck, settings  # noqa: E402
 
 settings.register_profile("ci", max_examples=30, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=15, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("fast", max_examples=10, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The edit-test loop (``-m "not slow"``) draws fewer examples; the full run keeps ``ci``."""
+    chosen = "HYPOTHESIS_PROFILE" in os.environ or config.getoption("hypothesis_profile", None)
+    if not chosen and config.getoption("markexpr").strip() == "not slow":
+        settings.load_profile("fast")

@@ -19,6 +19,7 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from teamgames.errors import FormatError, GameValidationError, PolicyValidationError
@@ -26,6 +27,7 @@ from teamgames.game import TeamGame
 from teamgames.policy import JointPolicy, ProductPolicy, SignalPolicy
 
 __all__ = [
+    "examples",
     "GameSpec",
     "game_specs",
     "games",
@@ -50,6 +52,16 @@ def _nest(flat: list[Any], shape: tuple[int, ...]) -> Any:
         return list(flat)
     step = math.prod(shape[1:])
     return [_nest(flat[i * step:(i + 1) * step], shape[1:]) for i in range(shape[0])]
+
+
+def examples(full: int) -> int:
+    """Examples for a test that draws ``full`` of them in the full run (the ``ci`` profile).
+
+    Under another profile, in proportion to its ``max_examples`` (the edit-test loop's ``fast``
+    profile: a third), and never fewer than ``min(full, max_examples)``.
+    """
+    default = settings.default.max_examples
+    return max(min(full, default), full * default // settings.get_profile("ci").max_examples)
 
 
 @dataclass

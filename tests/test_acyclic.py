@@ -82,6 +82,7 @@ def test_two_stage_agreement_by_hand() -> None:
     assert wcc.exact == cor.exact
 
 
+@pytest.mark.slow  # 8-11 s: each decentralized solve at 1 - 1e-9 runs to its 100-iteration limit
 def test_backward_pass_is_the_discounted_limit() -> None:
     # gamma -> 1 on an acyclic game: the iterative (contraction-based) solvers approach the
     # backward pass; at gamma = 1 - 1e-9 the values differ by at most 1e-9 * (max path reward)

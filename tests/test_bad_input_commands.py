@@ -208,6 +208,7 @@ def _cli_subprocess(args: list[str], cwd: Path, timeout: float) -> tuple[int, st
     return proc.returncode, proc.stderr
 
 
+@pytest.mark.slow  # a CLI subprocess that imports dask and waits out its connect timeout
 def test_scheduler_that_refuses_the_connection(tmp_path):
     pytest.importorskip("dask.distributed")
     cfg = tmp_path / "c.json"
@@ -218,6 +219,7 @@ def test_scheduler_that_refuses_the_connection(tmp_path):
     assert not (tmp_path / "c.csv").exists()
 
 
+@pytest.mark.slow  # a CLI subprocess that imports dask and waits out its connect timeout
 def test_scheduler_that_accepts_and_stays_silent(tmp_path):
     """A loopback socket that accepts every connection and never answers: refused within seconds."""
     import socket

@@ -40,6 +40,7 @@ def test_help_works_as_a_subprocess():
     assert res.returncode == 0 and "prop1" in res.stdout
 
 
+@pytest.mark.slow  # four interpreter starts; the fast loop keeps the in-process commands below
 def test_make_show_evaluate_end_to_end_subprocess(tmp_path):
     game_file, pol_file = tmp_path / "chain.json", tmp_path / "pol.json"
     res = _cli("game", "make", "chain", "--m", "2", "--n", "3", "--k", "2", "--gamma", "1/2",

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import chain_parameters, rational_games, solver_games
+from strategies import chain_parameters, examples, rational_games, solver_games
 
 import teamgames as tg
 import teamgames.correlated as cor
@@ -50,7 +50,7 @@ def test_chain_closed_form_exact(m, n, k, g):
     assert res.lower <= float(res.exact) <= res.upper
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples(20), deadline=None)
 @given(chain_parameters)
 def test_chain_closed_form_exact_hypothesis(params):
     m, n, k, g = params
@@ -59,7 +59,7 @@ def test_chain_closed_form_exact_hypothesis(params):
 
 
 # ---------------------------------------------------------------------------- certificates
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(solver_games(max_states=4, max_members=3, max_actions=3, max_adversary=3))
 def test_certificates_both_sides(game):
     res = cor.solve_correlated(game, tol=1e-8)
@@ -75,7 +75,7 @@ def test_certificates_both_sides(game):
     assert br.value <= res.upper + 1e-12
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(solver_games(max_states=4, max_members=2, max_actions=3, max_adversary=3))
 def test_methods_agree(game):
     a = cor.solve_correlated(game, method="strategy")
@@ -87,7 +87,7 @@ def test_methods_agree(game):
     np.testing.assert_allclose(a.values, c.values, atol=2e-8)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(solver_games(max_states=3, max_members=2, max_actions=3, max_adversary=3))
 def test_backends_agree_on_random_games(game):
     vals = {b: cor.solve_correlated(game, backend=b) for b in cor.BACKENDS}
@@ -98,7 +98,7 @@ def test_backends_agree_on_random_games(game):
     np.testing.assert_allclose(vals["simplex"].values, vals["highs"].values, atol=1e-7)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(30), deadline=None)
 @given(st.integers(1, 30), st.integers(1, 6), st.integers(0, 2**31 - 1), st.sampled_from([0, 1, 2]))
 def test_stage_backends_agree(n_rows, n_cols, seed, kind):
     rng = np.random.default_rng(seed)
@@ -276,7 +276,7 @@ def test_exact_not_proven_is_reported(monkeypatch):
     assert res.lower <= float(chain_value(2, 3, 2, Fraction(9, 10))) <= res.upper
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=examples(10), deadline=None)
 @given(rational_games())
 def test_exact_on_random_rational_games(game):
     res = cor.solve_correlated(game, exact=True)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import teamgames as tg
 import teamgames.decentralized as dec
@@ -57,7 +58,8 @@ def random_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int) -> np.
 
 
 # ============================================================================ stage solver
-@pytest.mark.parametrize("m,T", [(2, 2), (3, 2), (4, 2), (2, 3), (2, 4), (3, 3)])
+@pytest.mark.parametrize("m,T", [(2, 2), (3, 2), (4, 2), (2, 3), (2, 4),
+                                 pytest.param(3, 3, marks=pytest.mark.slow)])  # 27 joint actions, 1-1.5 s
 def test_agreement_stage_closed_form(m, T):
     sol = dec.solve_stage_decentralized(agreement(m, T), tol=1e-6 if T == 3 and m == 3 else 1e-7)
     v = Fraction(1, m**T)
@@ -82,7 +84,7 @@ def test_team_of_one_is_the_matrix_game():
         assert abs(sol.lower - ref.value) <= 1e-8
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(st.integers(0, 10**6), st.sampled_from([(2, 2), (2, 3), (3, 2), (2, 2, 2), (3, 3), (2, 2, 3)]),
        st.integers(1, 4))
 def test_stage_below_correlated_and_certified(seed, dims, B):
@@ -107,7 +109,7 @@ def _grid_max(Q: np.ndarray, steps: int) -> float:
     return float(vals.min(axis=2).max())
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples(20), deadline=None)
 @given(st.integers(0, 10**6), st.integers(1, 4))
 def test_brute_force_grid_two_by_two(seed, B):
     rng = np.random.default_rng(seed)
@@ -215,7 +217,8 @@ def test_stage_rejects_bad_input(bad, kw, match):
     (1, 3, 2, Fraction(1, 2)), (2, 2, 1, Fraction(1, 2)), (2, 3, 2, Fraction(9, 10)),
     (2, 3, 4, Fraction(99, 100)), (3, 3, 3, Fraction(4, 5)), (2, 4, 3, Fraction(4, 5)),
     (4, 3, 2, Fraction(3, 4)), (3, 2, 3, Fraction(1, 3)), (2, 5, 2, Fraction(7, 8)),
-    (3, 4, 5, Fraction(9, 10)), (2, 2, 6, Fraction(0)),
+    pytest.param(3, 4, 5, Fraction(9, 10), marks=pytest.mark.slow),  # 1.5-2 s; (3, 3, 3) stays fast
+    (2, 2, 6, Fraction(0)),
 ])
 def test_chain_decentralized_closed_form(m, n, k, g):
     res = dec.solve_decentralized(tg.chain(m, n, k, g))

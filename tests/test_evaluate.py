@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import adversary_policies, joint_policies, rational_games, solver_games
+from strategies import adversary_policies, examples, joint_policies, rational_games, solver_games
 
 import teamgames as tg
 from teamgames import evaluate as ev
@@ -37,7 +37,7 @@ def _value_iteration_min(game: tg.TeamGame, pi: np.ndarray, iters: int = 5000) -
     return V
 
 
-@settings(max_examples=25)
+@settings(max_examples=examples(25))
 @given(st.data())
 def test_worst_case_equals_brute_force_over_pure_adversaries(data):
     game = data.draw(solver_games(max_states=3, max_members=2, max_actions=2, max_adversary=3))
@@ -55,7 +55,7 @@ def test_worst_case_equals_brute_force_over_pure_adversaries(data):
     assert res.residual <= 1e-9
 
 
-@settings(max_examples=25)
+@settings(max_examples=examples(25))
 @given(st.data())
 def test_worst_case_equals_value_iteration(data):
     game = data.draw(solver_games(max_states=4))
@@ -64,7 +64,7 @@ def test_worst_case_equals_value_iteration(data):
     np.testing.assert_allclose(res.values, _value_iteration_min(game, pol.joint()), atol=1e-8)
 
 
-@settings(max_examples=20)
+@settings(max_examples=examples(20))
 @given(st.data())
 def test_exact_worst_case_matches_float_and_bellman_exactly(data):
     game = data.draw(rational_games())
@@ -90,7 +90,7 @@ def test_exact_worst_case_matches_float_and_bellman_exactly(data):
         assert qs[int(res.best_response[s])] == V[s]
 
 
-@settings(max_examples=20)
+@settings(max_examples=examples(20))
 @given(st.data())
 def test_team_best_response_bounds_every_policy_value(data):
     game = data.draw(solver_games(max_states=3, max_members=2, max_actions=2, max_adversary=2))
@@ -107,7 +107,7 @@ def test_team_best_response_bounds_every_policy_value(data):
     np.testing.assert_allclose(att.values, br.values, atol=1e-9)
 
 
-@settings(max_examples=15)
+@settings(max_examples=examples(15))
 @given(st.data())
 def test_exact_pair_and_team_best_response(data):
     game = data.draw(rational_games())

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import teamgames as tg
 from teamgames.errors import GameValidationError, ResourceLimitError
@@ -102,7 +103,7 @@ def test_normal_form_keeps_rationals_and_refuses_bad_payoffs():
 
 
 # ---------------------------------------------------------------------------- random games
-@settings(max_examples=20)
+@settings(max_examples=examples(20))
 @given(st.integers(1, 6), st.lists(st.integers(1, 3), min_size=1, max_size=3), st.integers(1, 3),
        st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.25]))
 def test_random_game_rows_and_reproducibility(n_states, team, adv, seed, end):
@@ -115,7 +116,7 @@ def test_random_game_rows_and_reproducibility(n_states, team, adv, seed, end):
     assert not g1.is_exact and g1.discount == 0.9
 
 
-@settings(max_examples=15)
+@settings(max_examples=examples(15))
 @given(st.integers(2, 40), st.data())
 def test_random_game_successor_counts(n_states, data):
     succ = data.draw(st.integers(1, n_states))

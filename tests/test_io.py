@@ -11,7 +11,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import game_specs, games, invalid_game_objects, invalid_policy_objects, team_policies
+from strategies import (
+    examples,
+    game_specs,
+    games,
+    invalid_game_objects,
+    invalid_policy_objects,
+    team_policies,
+)
 
 import teamgames as tg
 from teamgames import io
@@ -46,7 +53,7 @@ def assert_same_game(a: tg.TeamGame, b: tg.TeamGame) -> None:
 
 
 # ---------------------------------------------------------------------------- round trips
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(game_specs(), st.sampled_from(["auto", "dense", "sparse"]))
 def test_game_round_trip_is_exact(tmp_path_factory, spec, form):
     game = spec.build()
@@ -60,7 +67,7 @@ def test_game_round_trip_is_exact(tmp_path_factory, spec, form):
         assert not re.search(r"\d\.\d|e-?\d", text.split('"states"')[1]), "float in an exact file"
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(game_specs())
 def test_reader_agrees_with_the_constructor(spec):
     # the hand-written JSON object (not produced by the writer) reads as the constructor builds
@@ -97,7 +104,7 @@ def test_exact_chain_file_keeps_rationals(tmp_path):
     assert back.exact is not None and back.exact.discount == Fraction(9, 10)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(st.data())
 def test_policy_round_trip(tmp_path_factory, data):
     game = data.draw(games(max_states=3, max_members=3, max_actions=3))
@@ -179,7 +186,7 @@ def test_documented_signal_example_induces_the_stated_joint():
 
 
 # ---------------------------------------------------------------------------- invalid games
-@settings(max_examples=300)
+@settings(max_examples=examples(300))
 @given(invalid_game_objects())
 def test_every_game_violation_is_refused_naming_the_key(case):
     obj, kind, exc, fragment = case
@@ -321,7 +328,7 @@ def test_missing_file_is_an_oserror(tmp_path):
 
 
 # ---------------------------------------------------------------------------- invalid policies
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(invalid_policy_objects())
 def test_every_policy_violation_is_refused_naming_the_key(case):
     obj, game, kind, exc, fragment = case

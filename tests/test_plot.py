@@ -242,6 +242,7 @@ def test_value_intervals_order_rows_by_parameters_and_share_one_scale():
     assert np.allclose(dec.lines[0].get_xdata(), [0.8 / (1.0 + s) for s in order])
 
 
+@pytest.mark.slow  # test_same_bytes.py::test_plot_of_a_sweep checks this figure, stricter, in the fast loop
 @pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])
 def test_the_same_data_give_the_same_figure_bytes(tmp_path, suffix):
     csv = tmp_path / "s.csv"

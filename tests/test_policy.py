@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import games, team_policies
+from strategies import examples, games, team_policies
 
 import teamgames as tg
 from teamgames.errors import PolicyValidationError
@@ -17,7 +17,7 @@ from teamgames.errors import PolicyValidationError
 F = Fraction
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(st.data())
 def test_joint_of_a_product_policy_is_the_outer_product(data):
     game = data.draw(games(max_states=3, max_members=4, max_actions=3))
@@ -40,7 +40,7 @@ def test_exact_product_joint_is_exact():
     assert pol.joint(exact=True).tolist() == [[F(1, 12), F(1, 12), F(1, 6), F(1, 6), F(1, 6), F(1, 3)]]
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(st.data())
 def test_signal_policy_joint_by_enumeration(data):
     game = data.draw(games(max_states=3, max_members=3, max_actions=3))

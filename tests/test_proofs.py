@@ -35,6 +35,7 @@ def test_main_prints_and_returns_zero(capsys: pytest.CaptureFixture[str]) -> Non
     assert "ALL PROVEN" in out and "FAIL" not in out
 
 
+@pytest.mark.slow  # an interpreter start; main() and prop2's proofs run in process above
 def test_runs_as_a_module() -> None:
     res = subprocess.run([sys.executable, "-m", "proofs.prop2", "--m", "3", "--n", "4", "--k", "5"],
                          cwd=ROOT, capture_output=True, text=True, timeout=120)

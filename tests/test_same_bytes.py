@@ -138,17 +138,18 @@ def _sweep(capsys, cfg: Path, out: Path, *extra: str) -> bytes:
     return out.read_bytes()
 
 
-def test_sweep_twice(capsys, tmp_path, sweep_config):
-    a = _sweep(capsys, sweep_config, tmp_path / "a.csv", "-j", "1")
+def test_sweep_twice(capsys, tmp_path, sweep_config, sweep_csv):
+    # the first run is the module's (``sweep_csv``, with ``--format json``: stdout, not the file)
+    a = sweep_csv.read_bytes()
     assert _sweep(capsys, sweep_config, tmp_path / "b.csv", "-j", "1") == a
     header = a.decode().splitlines()[1].split(",")
     assert not {"seconds", "cor_seconds", "dec_seconds", "worker"} & set(header)
 
 
-def test_sweep_interrupted_then_resumed(capsys, tmp_path, sweep_config):
+def test_sweep_interrupted_then_resumed(capsys, tmp_path, sweep_config, sweep_csv):
     """Rows left by a kill of a parallel run (two of them, out of task order, and a partial line):
-    the resumed run ends with the bytes of an uninterrupted one."""
-    whole = _sweep(capsys, sweep_config, tmp_path / "whole.csv", "-j", "1")
+    the resumed run ends with the bytes of an uninterrupted one (the module's ``sweep_csv``)."""
+    whole = sweep_csv.read_bytes()
     lines = whole.decode().splitlines(keepends=True)
     cut = tmp_path / "cut.csv"
     cut.write_text("".join(lines[:2] + [lines[5], lines[3]]) + lines[4][:30], encoding="utf-8")

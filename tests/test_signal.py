@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from teamgames.audit import closed_forms as sym
 from teamgames.errors import GameValidationError, PolicyValidationError
@@ -42,7 +43,7 @@ def rational_policies(draw: st.DrawFn) -> JointPolicy:
 
 
 @given(pol=rational_policies(), zs=st.lists(st.fractions(0, 1).filter(lambda z: z < 1), min_size=1, max_size=5))
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 def test_interval_construction_reproduces_the_policy_exactly(pol: JointPolicy, zs: list[F]) -> None:
     sig = interval_signal_policy(pol)
     assert (sig.policy.joint(exact=True) == pol.joint(exact=True)).all()
@@ -58,7 +59,7 @@ def test_interval_construction_reproduces_the_policy_exactly(pol: JointPolicy, z
 
 
 @given(pol=rational_policies(), K=st.integers(1, 12))
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 def test_rounding_total_variation_bound(pol: JointPolicy, K: int) -> None:
     sig, tv = round_to_levels(pol, K)
     x = pol.joint(exact=True)
@@ -73,7 +74,8 @@ def test_rounding_total_variation_bound(pol: JointPolicy, K: int) -> None:
     assert all(t == 0 for t in tv0)
 
 
-@pytest.mark.parametrize("K", [1, 2, 3, 4, 5])
+# K = 5 enumerates 56^2 policies (about 1.5 s); K = 3, odd as well, stays in the fast loop
+@pytest.mark.parametrize("K", [1, 2, 3, 4, pytest.param(5, marks=pytest.mark.slow)])
 def test_best_k_level_value_by_brute_force(K: int) -> None:
     """Every K-level deterministic signal policy of the m=2, n=3, k=2 chain, enumerated by its counts."""
     m, n, k, g = 2, 3, 2, F(3, 4)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import teamgames.audit as sym
 from teamgames.audit import proofs
@@ -40,7 +41,7 @@ def _direct_chain_value(m: int, n: int, k: int, gamma: float, a: float) -> float
 
 
 @given(m=st.integers(1, 4), n=st.integers(2, 4), k=st.integers(1, 5), j=st.integers(0, 19))
-@settings(max_examples=25)
+@settings(max_examples=examples(25))
 def test_closed_form_matches_direct_linear_solve(m: int, n: int, k: int, j: int) -> None:
     g = F(j, 20)
     for eq, a in (("correlated", 1 / m), ("decentralized", m ** -(n - 1))):
@@ -49,7 +50,7 @@ def test_closed_form_matches_direct_linear_solve(m: int, n: int, k: int, j: int)
 
 
 @given(m=st.integers(1, 5), n=st.integers(2, 5), k=st.integers(1, 4), j=st.integers(1, 99))
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 def test_ratio_identities_and_bounds_exact(m: int, n: int, k: int, j: int) -> None:
     g = F(j, 100)
     r = sym.chain_ratio(m, n, k, g)
@@ -60,7 +61,7 @@ def test_ratio_identities_and_bounds_exact(m: int, n: int, k: int, j: int) -> No
 
 
 @given(m=st.integers(2, 5), n=st.integers(3, 5), k=st.integers(2, 5), j=st.integers(1, 999))
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 def test_threshold_separates_exactly(m: int, n: int, k: int, j: int) -> None:
     g = F(j, 1000)
     thr = sym.strict_gap_threshold(m, n, k)
@@ -130,7 +131,7 @@ def test_bad_parameters_are_refused() -> None:
 
 
 @given(m=st.integers(1, 3), n=st.integers(2, 3), k=st.integers(1, 3), j=st.integers(0, 19))
-@settings(max_examples=10)
+@settings(max_examples=examples(10))
 def test_closed_form_inside_correlated_solver_interval(m: int, n: int, k: int, j: int) -> None:
     from teamgames.correlated import solve_correlated
 

@@ -58,7 +58,8 @@ def _agreement(m: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("shape,seed", [((2, 2, 2), 0), ((2, 2, 3), 1), ((2, 3, 3), 2),
-                                        ((3, 2, 2), 3), ((2, 3, 2), 4), ((3, 3, 3), 5)])
+                                        ((3, 2, 2), 3), ((2, 3, 2), 4),
+                                        pytest.param((3, 3, 3), 5, marks=pytest.mark.slow)])  # (3, 2, 2) fast
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_interval_contains_grid_value_and_lower_is_exact(shape: tuple[int, int, int], seed: int,
                                                          solver: str) -> None:
@@ -139,7 +140,7 @@ def test_constant_stage_is_exact() -> None:
     assert res.exact_lower == Fraction(1, 4) and res.upper == 0.25 and res.status == "optimal"
 
 
-@pytest.mark.parametrize("m", [4, 5])
+@pytest.mark.parametrize("m", [4, pytest.param(5, marks=pytest.mark.slow)])  # m = 4 takes the same path
 def test_default_fallback_keeps_the_closed_form_inside_its_interval(m: int) -> None:
     # agreement with a payoff 1 + d on the diagonal: max min_b (1 + d) x(b) y(b) = (1 + d) / m^2 at
     # uniform play (the argument of the closed form above, scaled); with d = 0.25 and m >= 4 the

@@ -48,7 +48,9 @@ def _simplex_around(centre: np.ndarray, radius: float, gen: np.random.Generator)
     return V / V.sum(axis=1, keepdims=True)
 
 
-@pytest.mark.parametrize("Q", [_agreement_noise(3, 0), _agreement_noise(4, 1),
+# agreement4 (about 0.65 s each) runs in the full suite; agreement3 and the random stages stay fast
+@pytest.mark.parametrize("Q", [_agreement_noise(3, 0),
+                               pytest.param(_agreement_noise(4, 1), marks=pytest.mark.slow),
                                np.random.default_rng(2).uniform(size=(3, 4, 3)),
                                np.random.default_rng(3).uniform(size=(3, 5, 4))],
                          ids=["agreement3", "agreement4", "random343", "random354"])

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import teamgames.audit as V
 from teamgames.audit import closed_forms as sym
@@ -137,7 +138,7 @@ def test_cli_text_all(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 @given(m=st.integers(1, 2), n=st.integers(2, 3), k=st.integers(1, 3), j=st.integers(1, 19))
-@settings(max_examples=6)
+@settings(max_examples=examples(6))
 def test_closed_forms_against_both_solvers(m: int, n: int, k: int, j: int) -> None:
     from teamgames.correlated import solve_correlated
     from teamgames.families import chain
