@@ -11,9 +11,13 @@ import pytest
 collect_ignore = ["conf.py"]
 collect_ignore_glob = ["_ext/*", "_build/*"]
 
-# about 2 s: 30,000 steps of an outside learner on the PettingZoo environment (tests/test_env.py
-# runs the environment and PettingZoo's API test in the fast loop)
-_SLOW_PAGES = {Path(__file__).parent / "howto" / "pettingzoo.md"}
+_SLOW_PAGES = {
+    # about 2 s: 30,000 steps of an outside learner on the PettingZoo environment (tests/test_env.py
+    # runs the environment and PettingZoo's API test in the fast loop)
+    Path(__file__).parent / "howto" / "pettingzoo.md",
+    # a dask LocalCluster (test_sweep.py's dask runs are slow-marked too; its serial sweeps stay fast)
+    Path(__file__).parent / "howto" / "sweep-cluster.md",
+}
 
 
 @pytest.hookimpl(tryfirst=True)  # before ``-m`` deselects by marker

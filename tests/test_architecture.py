@@ -329,6 +329,7 @@ def _module_lengths() -> dict[str, int]:
     return {n: len(p.read_text(encoding="utf-8").splitlines()) for n, p in module_files(PACKAGE_DIR).items()}
 
 
+@functools.lru_cache(maxsize=1)  # two tests read it; walking every module's tree takes half a second
 def _function_lengths() -> dict[str, int]:
     """Every function and method by qualified name (``module.Class.function``), and its length."""
     out: dict[str, int] = {}

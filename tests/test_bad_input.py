@@ -250,6 +250,7 @@ def test_reported_blow_ups_are_refused_under_an_address_space_cap():
     assert len(lines) == 3 and all("more than the memory limit of 4.0 GiB" in ln for ln in lines)
 
 
+@pytest.mark.slow  # builds of 4,000 states under tracemalloc; the file-reading estimate below stays fast
 def test_memory_estimate_bounds_the_measured_peak():
     """The estimate is an upper bound of what building really allocates (measured by tracemalloc)."""
     import tracemalloc

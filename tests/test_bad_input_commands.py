@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 import pytest
-from cli_run import assert_refused, run_main
+from cli_run import assert_parse_refused, assert_refused, run_main
 
 import teamgames as tg
 from teamgames import cli, io
@@ -493,8 +493,9 @@ def test_the_option_walk_sees_every_command():
 @pytest.mark.parametrize("value", ["\u0661", "1_0", "nan", "1e-100000000", "9" * 5000, "0x10"])
 def test_every_numeric_option_refuses_text_outside_the_number_grammar(capsys, value):
     """``int`` reads ``'1_0'`` as 10 and ``'١'`` as 1: no option of any command may do so."""
+    parser = cli.build_parser()  # main's parser, built once for the 97 options
     for path, option in _TYPED:
-        err = assert_refused(capsys, *path, f"{option}={value}", fragment=option)
+        err = assert_parse_refused(capsys, parser, *path, f"{option}={value}", fragment=option)
         assert len(err) < 400, err
 
 

@@ -513,6 +513,7 @@ def test_two_action_best_response_matches_the_matrix_game_lp():
 
 
 # ============================================================================ payoff scale
+@pytest.mark.slow  # a (4, 4, 4) search twice; the affine tests below and in test_two_member stay fast
 def test_stage_search_is_the_same_at_every_payoff_scale():
     # Q' = 2^20 Q - 3 2^19 is exact in binary for dyadic Q with min 0 and max 1, so the stage solver's
     # normalized problem is Q itself: the same search (nodes, exact strategies), and the certificate

@@ -90,8 +90,10 @@ def test_sizes_scale_with_the_sparse_form():
     assert g.transition_matrix.nnz <= g.n_states * 125
 
 
-@pytest.mark.parametrize("rows, cols, pursuers, horizon", [(3, 3, 2, None), (4, 4, 2, None), (4, 4, 2, 5),
-                                                           (3, 3, 3, None)])
+@pytest.mark.parametrize("rows, cols, pursuers, horizon", [
+    (3, 3, 2, None), (4, 4, 2, None), (4, 4, 2, 5),
+    pytest.param(3, 3, 3, None, marks=pytest.mark.slow),  # about 1 s under tracemalloc
+])
 def test_memory_estimate_bounds_the_measured_peak(rows, cols, pursuers, horizon):
     import tracemalloc
 

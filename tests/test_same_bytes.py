@@ -205,6 +205,7 @@ def test_plot_of_every_sweep_figure(capsys, tmp_path, sweep_csv, suffix):
     assert len(files) == 4 and f"-solve-time.{suffix}" in files
 
 
+@pytest.mark.slow  # two learning runs first; test_plot_of_a_sweep[svg] checks the same writer fast
 def test_plot_of_learning_runs(capsys, tmp_path):
     runs = []
     for learner in ("q", "pg"):

@@ -74,8 +74,8 @@ def test_rounding_total_variation_bound(pol: JointPolicy, K: int) -> None:
     assert all(t == 0 for t in tv0)
 
 
-# K = 5 enumerates 56^2 policies (about 1.5 s); K = 3, odd as well, stays in the fast loop
-@pytest.mark.parametrize("K", [1, 2, 3, 4, pytest.param(5, marks=pytest.mark.slow)])
+# K = 4 and 5 enumerate 35^2 and 56^2 policies (0.7 s, 1.5 s); K = 2 and 3, even and odd, stay fast
+@pytest.mark.parametrize("K", [1, 2, 3, *(pytest.param(K, marks=pytest.mark.slow) for K in (4, 5))])
 def test_best_k_level_value_by_brute_force(K: int) -> None:
     """Every K-level deterministic signal policy of the m=2, n=3, k=2 chain, enumerated by its counts."""
     m, n, k, g = 2, 3, 2, F(3, 4)
