@@ -50,7 +50,8 @@ def _sampled_max(Q, lows, ups, rng, n=400) -> float:
     return best
 
 
-@pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 5), ((3, 3), 5), ((2, 2, 2), 4), ((3, 2, 2), 5)])
+@pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 5), ((3, 3), 5), ((2, 2, 2), 4),
+                                    pytest.param((3, 2, 2), 5, marks=pytest.mark.slow)])  # (2, 2, 2) fast
 def test_the_bound_dominates_every_sampled_point_of_its_box(dims, B):
     rng = np.random.default_rng(sum(dims) * 31 + B)
     built = 0
