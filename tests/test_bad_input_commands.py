@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 import pytest
-from cli_run import assert_refused, run_main
+from cli_run import assert_parse_refused, assert_refused, run_main
 
 import teamgames as tg
 from teamgames import cli, io
@@ -208,6 +208,7 @@ def _cli_subprocess(args: list[str], cwd: Path, timeout: float) -> tuple[int, st
     return proc.returncode, proc.stderr
 
 
+@pytest.mark.slow  # a CLI subprocess that imports dask and waits out its connect timeout
 def test_scheduler_that_refuses_the_connection(tmp_path):
     pytest.importorskip("dask.distributed")
     cfg = tmp_path / "c.json"
@@ -218,6 +219,7 @@ def test_scheduler_that_refuses_the_connection(tmp_path):
     assert not (tmp_path / "c.csv").exists()
 
 
+@pytest.mark.slow  # a CLI subprocess that imports dask and waits out its connect timeout
 def test_scheduler_that_accepts_and_stays_silent(tmp_path):
     """A loopback socket that accepts every connection and never answers: refused within seconds."""
     import socket
@@ -491,8 +493,9 @@ def test_the_option_walk_sees_every_command():
 @pytest.mark.parametrize("value", ["\u0661", "1_0", "nan", "1e-100000000", "9" * 5000, "0x10"])
 def test_every_numeric_option_refuses_text_outside_the_number_grammar(capsys, value):
     """``int`` reads ``'1_0'`` as 10 and ``'١'`` as 1: no option of any command may do so."""
+    parser = cli.build_parser()  # main's parser, built once for the 97 options
     for path, option in _TYPED:
-        err = assert_refused(capsys, *path, f"{option}={value}", fragment=option)
+        err = assert_parse_refused(capsys, parser, *path, f"{option}={value}", fragment=option)
         assert len(err) < 400, err
 
 
