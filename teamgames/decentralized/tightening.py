@@ -250,7 +250,9 @@ def tighten_box(vertex: VertexRelaxation, lp: LPKernel, lo: Sequence[NDArray[np.
             if picked is None:  # the box's vertex game is already at or below the level
                 return Tightened(lows, ups, True, True)
             columns = picked
-        ranges = coordinate_ranges(vertex, lp, game[0], game[1], coords, level, columns=columns)
+        # ends an earlier LP's optimum already attains cannot move: they are not solved for
+        ranges = coordinate_ranges(vertex, lp, game[0], game[1], coords, level, columns=columns,
+                                   skip_attained=True)
         moved_coords = []
         for (k, c), rng_kc in zip(coords, ranges, strict=True):
             width = ups[k][c] - lows[k][c]
