@@ -161,3 +161,24 @@ def test_the_incumbent_bound_rebuilds_only_when_the_incumbent_changes():
     inc.bound([c.copy() for c in centre], *box)
     assert inc.builds == 2
     assert inc.bound(None, *box) == np.inf
+
+
+@pytest.mark.parametrize("dims,seed", [((2, 2, 2), 0), pytest.param((3, 3, 3), 1, marks=pytest.mark.slow),
+                                       ((2, 3, 3), 2)])
+def test_the_search_certifies_the_same_value_with_and_without_the_local_bound(dims, seed, monkeypatch):
+    """A second algorithm: the branch and bound without the local bound (relaxations only) must
+    certify an interval that meets the one found with it, on agreement stages plus noise (mixed
+    optima, where the local bound does the most work)."""
+    from teamgames.decentralized import local as local_mod
+    from teamgames.decentralized import solve_stage_decentralized
+
+    rng = np.random.default_rng(seed)
+    Q = rng.uniform(0.0, 0.1, size=dims + (min(dims),))
+    for a in range(min(dims)):
+        Q[(a,) * (len(dims) + 1)] += 1.0
+    with_local = solve_stage_decentralized(Q, tol=1e-8, method="general")
+    monkeypatch.setattr(local_mod, "multi_local_bound", lambda *args: None)
+    without = solve_stage_decentralized(Q, tol=1e-8, method="general")
+    assert with_local.status == without.status == "optimal"
+    assert with_local.info["local_closes"] > 0 and without.info["local_closes"] == 0
+    assert max(with_local.lower, without.lower) <= min(with_local.upper, without.upper)
