@@ -91,6 +91,8 @@ def _busy(case: list[str], env: dict[str, str], runs: int, hogs: int) -> tuple[l
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5, help="warm runs per case (default 5)")
+    ap.add_argument("--output", type=Path, default=RESULTS,
+                    help="where the JSON goes (default bench/results/bench_verify.json)")
     ap.add_argument("--busy", type=int, default=0,
                     help="also run prop2 beside this many CPU-bound processes and compare (default 0)")
     args = ap.parse_args(argv)
@@ -130,12 +132,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"beside {busy['hogs']} CPU-bound processes: {busy['command']} median "
               f"{busy['median_seconds']:.2f} s; same result (all but timings) as the quiet runs: "
               f"{busy['same_result_as_quiet']}")
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({
+    target = args.output.resolve()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps({
         "benchmark": "bench_verify", "python": platform.python_version(), "machine": platform.machine(),
         "cpus": os.cpu_count(), "load_average": list(load), "runs": args.runs, "cases": out},
         indent=2) + "\n")
-    print(f"wrote {RESULTS.relative_to(ROOT)}")
+    print(f"wrote {target}")
     return 0
 
 
