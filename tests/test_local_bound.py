@@ -26,6 +26,15 @@ def _tied_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int, *, face
     return Q, xs
 
 
+def _bounds_at_tied_stages(rng, dims, B, face, n):
+    """``(Q, centre, bound)`` for those of ``n`` tied stages that admit a local bound."""
+    for _ in range(n):
+        Q, centre = _tied_stage(rng, dims, B, face=face)
+        lb = multi_local_bound(Q, centre)
+        if lb is not None:
+            yield Q, centre, lb
+
+
 def _points_in_box(lo: np.ndarray, up: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray | None:
     """``n`` points of ``{lo <= x <= up, sum x = 1}``: uniform points of the box moved along the
     all-ones direction, ``clip(y + t, lo, up)`` with ``t`` found by bisection (None: empty)."""
@@ -59,11 +68,7 @@ def _sampled_max(Q, lows, ups, rng, n=400) -> float:
 def test_the_bound_dominates_every_sampled_point_of_its_box(dims, B, face):
     rng = np.random.default_rng(sum(dims) * 31 + B)
     built = 0
-    for _ in range(12):
-        Q, centre = _tied_stage(rng, dims, B, face=face)
-        lb = multi_local_bound(Q, centre)
-        if lb is None:
-            continue
+    for Q, centre, lb in _bounds_at_tied_stages(rng, dims, B, face, 12):
         built += 1
         for r in (1e-3, 1e-2, 5e-2, 0.2):
             shift = [rng.uniform(-r, r, size=m) for m in dims]   # boxes near, not always around, x*
@@ -84,11 +89,7 @@ def test_at_single_points_the_bound_dominates_the_polynomial_it_bounds(dims, B, 
     of the expansion: constant, linear, quadratic and the higher forms)."""
     rng = np.random.default_rng(7 * sum(dims) + B)
     checked = 0
-    for _ in range(10):
-        Q, centre = _tied_stage(rng, dims, B, face=face)
-        lb = multi_local_bound(Q, centre)
-        if lb is None:
-            continue
+    for Q, centre, lb in _bounds_at_tied_stages(rng, dims, B, face, 10):
         cols = np.flatnonzero(payoff_vector(Q, centre) <= payoff_vector(Q, centre).min() + 1e-10)
         for s in (1e-3, 1e-2, 0.05, 0.1, 0.2, 0.4):
             for _ in range(20):
