@@ -429,6 +429,13 @@ class IncumbentBound:
         self._refresh(incumbent)
         return math.inf if self._bound is None else self._bound.bound(lows, ups)
 
+    def stamp(self, incumbent: Sequence[NDArray[np.float64]] | None) -> int:
+        """The build count of the bound around ``incumbent`` (it changes when the incumbent does)."""
+        if incumbent is None:
+            return -1
+        self._refresh(incumbent)
+        return self.builds
+
     def _refresh(self, incumbent: Sequence[NDArray[np.float64]]) -> None:
         if incumbent is not self._centre:
             self._centre = incumbent

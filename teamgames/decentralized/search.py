@@ -38,13 +38,15 @@ _PRIMAL_EVERY = 16
 
 @dataclass(frozen=True, eq=False)
 class Node:
-    """An open box ``lows <= x <= ups`` with its relaxation's bound, joint play and hint."""
+    """An open box ``lows <= x <= ups`` with its relaxation's bound, joint play and hint;
+    ``local_stamp`` is the local bound's build count when the box was tested against it."""
 
     bound: float
     lows: Box
     ups: Box
     joint: NDArray[np.float64]
     hint: object
+    local_stamp: int = -1
 
 
 class BranchAndBound:
@@ -101,12 +103,14 @@ class BranchAndBound:
         """Record a closed box's bound."""
         self.pruned_max = max(self.pruned_max, bound)
 
-    def push(self, bound: float, lows: Box, ups: Box, joint: NDArray[np.float64], hint: object) -> None:
+    def push(self, bound: float, lows: Box, ups: Box, joint: NDArray[np.float64], hint: object, *,
+             local_stamp: int = -1) -> None:
         """Open a box, or close it when its bound does not beat the pruning level."""
         if bound <= self.prune_level():
             self.close(bound)
         else:
-            heapq.heappush(self.heap, (-bound, next(self._counter), Node(bound, lows, ups, joint, hint)))
+            node = Node(bound, lows, ups, joint, hint, local_stamp)
+            heapq.heappush(self.heap, (-bound, next(self._counter), node))
 
     def open_max(self) -> float:
         """The largest bound of an open box (``-inf`` when none is open)."""
@@ -126,11 +130,13 @@ class BranchAndBound:
             if node.bound <= self.prune_level():
                 self.close(node.bound)
                 continue
-            local = self.local.bound(self.primal.best, node.lows, node.ups)
-            if local <= self.prune_level():  # the incumbent changed since the box was opened
-                self.local.closes += 1
-                self.close(min(local, node.bound))
-                continue
+            if node.local_stamp != self.local.stamp(self.primal.best):
+                # the incumbent changed since the box was tested against the local bound
+                local = self.local.bound(self.primal.best, node.lows, node.ups)
+                if local <= self.prune_level():
+                    self.local.closes += 1
+                    self.close(min(local, node.bound))
+                    continue
             self._expand(node)
         return Status.OPTIMAL
 
@@ -176,7 +182,7 @@ class BranchAndBound:
                 continue
             if self.nodes % _PRIMAL_EVERY == 0:
                 self._primal_heuristic(res.joint, clo, cup, cb)
-            self.push(cb, clo, cup, res.joint, res.hint)
+            self.push(cb, clo, cup, res.joint, res.hint, local_stamp=self.local.stamp(primal.best))
 
     def _choice(self, joint: NDArray[np.float64], lo: Box, up: Box) -> tuple[int, int, float]:
         """Where to split: around the incumbent when the box holds it and the local bound closes a
