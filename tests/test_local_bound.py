@@ -17,8 +17,8 @@ def _tied_stage(rng: np.random.Generator, dims: tuple[int, ...], B: int, *, face
     a local maximum, so f rises in some directions and the bound's linear part is exercised."""
     Q = rng.uniform(0.2, 0.8, size=dims + (B,))
     xs = [rng.dirichlet(np.full(m, 4.0)) for m in dims]
-    if face:  # the first member leaves its last action out: the centre lies on a face
-        xs[0][-1] = 0.0
+    if face:  # the first member (almost) leaves its last action out: the centre counts as on a face
+        xs[0][-1] = 5e-10          # below the support threshold, but not zero
         xs[0] /= xs[0].sum()
     g = payoff_vector(Q, xs)
     Q = Q + (g.min() - g)          # every g_b equals min g at the centre (up to rounding)

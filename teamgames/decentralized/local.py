@@ -184,7 +184,9 @@ class MultiLocalBound:
                 k * kap * reach ** (k - 1) for k, kap in enumerate(self.kappa) if kap)) * (1 + 8 * EPS)
             c1 = c1 + beta * Z
             rho = rho + e_max
-        lin = beta * zc if Z.any() else 0.0
+        # the charge is beta (sum_Z x_a + sum_Z x*_a + normal slack); maximizing (c1 + beta 1_Z) . x
+        # and subtracting its value at x* leaves beta (sum_Z x_a - sum_Z x*_a): add the rest
+        lin = beta * (zc + float(self.centre[Z].sum())) if Z.any() else 0.0
         for i in range(len(self.offsets) - 1):
             sl = slice(self.offsets[i], self.offsets[i + 1])
             lin += _max_linear(c1[sl], lo[sl], up[sl]) - float(c1[sl] @ self.centre[sl])
