@@ -188,14 +188,27 @@ def test_ratio_undefined_when_dec_lower_not_positive():
     assert r["lower"] is None and r["upper"] is None and "not positive" in r["reason"]
 
 
-def test_help_is_fast():
-    import time
+_HELP_PROBE = """
+import contextlib, io, sys
+from teamgames.cli import COMMANDS, main
+for command in [[], *([c] for c in COMMANDS)]:
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        try:
+            main([*command, "--help"])
+        except SystemExit:
+            pass
+    assert "usage: teamgames" in out.getvalue(), command
+print(" ".join(m for m in ("numpy", "scipy", "highspy", "matplotlib") if m in sys.modules))
+"""
 
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "teamgames.cli", "--help"], capture_output=True,
-                          text=True, timeout=60)
-    assert proc.returncode == 0 and "solve" in proc.stdout
-    assert time.perf_counter() - t0 < 5  # the benchmark holds the 1 s floor; this guards regressions
+
+def test_help_imports_no_numerical_library():
+    """``teamgames --help`` and every command's ``--help`` start fast because they import none of
+    the heavy libraries (the start-up time itself is measured in ``bench/``, not here)."""
+    proc = subprocess.run([sys.executable, "-c", _HELP_PROBE], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == ""
 
 
 def test_both_with_the_real_decentralized_solver_keeps_stdout_pure_json():

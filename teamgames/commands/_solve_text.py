@@ -14,12 +14,9 @@ from typing import Any
 
 from ._common import format_table
 from ._result_view import NOT_ATTEMPTED, PROVEN, converged_of, proof_of
-from ._text import WIDTH, exact_text, fit, interval_text, value_text, wrap
+from ._text import PER_STATE_LIMIT, WIDTH, exact_text, fit, interval_text, value_text, wrap
 
 __all__ = ["PER_STATE_LIMIT", "solve_text"]
-
-#: Games with more states list their per-state tables only with ``--per-state``.
-PER_STATE_LIMIT = 20
 
 _NAMES = {"correlated": "E_cor", "decentralized": "E_dec"}
 _PROOF_WORDS = {PROVEN: "yes", "not_proven": "no", NOT_ATTEMPTED: "not tried"}

@@ -34,11 +34,15 @@ import textwrap
 from decimal import ROUND_CEILING, ROUND_FLOOR, Context, Decimal
 from fractions import Fraction
 
-__all__ = ["WIDTH", "DIGITS", "EXACT_MARK", "interval_text", "value_text", "exact_text", "fit",
+__all__ = ["WIDTH", "PER_STATE_LIMIT", "DIGITS", "EXACT_MARK", "interval_text", "value_text", "exact_text", "fit",
            "wrap"]
 
 #: The widest line any command prints.
 WIDTH = 100
+
+#: Games of at most this many states get their per-state tables in the text output unless asked
+#: otherwise (a constant here, not in the solve text, so that ``--help`` imports nothing heavy).
+PER_STATE_LIMIT = 20
 #: Significant digits of the values the text output prints.
 DIGITS = 10
 #: What follows the decimal of a proven rational.

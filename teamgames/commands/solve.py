@@ -50,7 +50,7 @@ from ._common import (
     positive_float,
 )
 from ._progress import add_progress_option
-from ._solve_text import PER_STATE_LIMIT
+from ._text import PER_STATE_LIMIT
 
 #: The most outer iterations ``--max-iter`` may ask for (far beyond any solve that ends).
 MAX_ITERATIONS = 10**9
