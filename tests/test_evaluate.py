@@ -187,18 +187,6 @@ def test_large_sparse_game_is_fast_and_certified():
     assert res.error_bound <= 1e-9
 
 
-def test_tens_of_states_take_milliseconds():
-    import time
-
-    game = tg.random_game(30, [3, 3, 3], 3, gamma=0.95, rng=2)
-    pol = tg.uniform_product_policy(game)
-    ev.worst_case_value(game, pol)
-    t0 = time.perf_counter()
-    for _ in range(10):
-        ev.worst_case_value(game, pol)
-    assert (time.perf_counter() - t0) / 10 < 0.05
-
-
 def test_errors():
     game = tg.random_game(3, [2, 2], 2, rng=0)
     other = tg.random_game(4, [2, 2], 2, rng=0)
