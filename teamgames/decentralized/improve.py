@@ -13,7 +13,7 @@ matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`):
 * **One member with two actions, in a team of two.**  Member ``k`` plays ``(p, 1 - p)``; for a
   fixed ``p`` the other member's problem is the matrix game ``R(p) = p Q_{k=0} + (1 - p)
   Q_{k=1}``, so the stage value is ``max_p val(R(p))``, a function of one variable: it is scanned
-  on a grid of ``p`` (every state's games in one batch) and refined by golden-section search
+  on a grid of ``p`` (every state's games in one batch) and refined by a batched zoom
   around the best few local maxima of the grid.  This finds the global stage optimum up to the grid's resolution
   (a peak narrower than one grid cell can be missed; the certified sweeps catch it).
 
@@ -37,12 +37,12 @@ from ..matrix_game import solve_matrix_games
 
 __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
 
-#: Points of the grid over ``p``, grid peaks refined, and golden-section steps for each.
+#: Points of the grid over ``p``, grid peaks refined, points and final bracket width of each zoom.
 _GRID = 65
 _PEAKS = 3
-_GOLDEN_STEPS = 46
+_ZOOM_POINTS = 32
+_ZOOM_WIDTH = 1e-11
 _LOCAL_ROUNDS = 10
-_INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,33 +150,35 @@ class _Best:
         self.v = np.where(better, v, self.v)
 
 
-def _golden(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.float64],
+def _refine(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.float64],
             b: NDArray[np.float64], best: _Best) -> None:
-    """Golden-section search of ``val(R(p))`` on ``[a, b]`` per row: one new point per row and step."""
-    c, d = b - _INV_PHI * (b - a), a + _INV_PHI * (b - a)
-    xs_, vs = _line_values(Q0, Q1, np.stack([c, d], axis=1))
-    xc, fc, xd, fd = xs_[:, 0], vs[:, 0], xs_[:, 1], vs[:, 1]
-    best.offer(c, xc, fc)
-    best.offer(d, xd, fd)
-    for _ in range(_GOLDEN_STEPS):
-        left = fc >= fd             # keep the bracket around the better of the two inner points
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        c_new, d_new = b - _INV_PHI * (b - a), a + _INV_PHI * (b - a)
-        new_p = np.where(left, c_new, d_new)
-        xn, vn = _line_values(Q0, Q1, new_p[:, None])
-        xn, vn = xn[:, 0], vn[:, 0]
-        xc, xd = np.where(left[:, None], xn, xd), np.where(left[:, None], xc, xn)
-        fc, fd = np.where(left, vn, fd), np.where(left, fc, vn)
-        c, d = np.where(left, c_new, d), np.where(left, c, d_new)
-        best.offer(new_p, xn, vn)
+    """Zoom in on the best value of ``val(R(p))`` on ``[a, b]`` per row, all rows at once.
+
+    Each level evaluates :data:`_ZOOM_POINTS` evenly spaced points of every row's bracket in one
+    batched simplex call and keeps the two spacings around the best point, so the bracket shrinks
+    by a factor ``(_ZOOM_POINTS + 1) / 2`` per call (a golden-section step shrinks it by 1.618 per
+    call); the levels stop when the bracket is below :data:`_ZOOM_WIDTH`.  Like golden section it
+    finds the maximum of a unimodal function on the bracket, and it tries more points besides.
+    """
+    t = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    while True:
+        width = b - a
+        if not np.any(width > _ZOOM_WIDTH):
+            return
+        p = a[:, None] + width[:, None] * t[None, :]
+        xs_, vs = _line_values(Q0, Q1, p)
+        j = np.argmax(vs, axis=1)
+        rows = np.arange(p.shape[0])
+        best.offer(p[rows, j], xs_[rows, j], vs[rows, j])
+        h = width / (_ZOOM_POINTS + 1)
+        a, b = np.maximum(a, p[rows, j] - h), np.minimum(b, p[rows, j] + h)
 
 
 def _scan_two_action_member(Qt: NDArray[np.float64], k: int
                             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
     """``max_p val(R(p))`` per state for the two-action member ``k`` of a team of two.
 
-    A grid over ``p``, then golden-section search around each of the ``_PEAKS`` best local maxima
+    A grid over ``p``, then a batched zoom (:func:`_refine`) around each of the ``_PEAKS`` best local maxima
     of the grid (a kink peak between two grid points can score below a smooth rise elsewhere).
     """
     S = Qt.shape[0]
@@ -190,7 +192,7 @@ def _scan_two_action_member(Qt: NDArray[np.float64], k: int
     g = order.reshape(-1)
     best = _Best(grid[rows, g].copy(), xo[rows, g], vals[rows, g])
     step = 1.0 / (_GRID - 1)
-    _golden(Q0[rows], Q1[rows], np.clip(best.p - step, 0.0, 1.0), np.clip(best.p + step, 0.0, 1.0), best)
+    _refine(Q0[rows], Q1[rows], np.clip(best.p - step, 0.0, 1.0), np.clip(best.p + step, 0.0, 1.0), best)
     pick = np.arange(S) * _PEAKS + np.argmax(best.v.reshape(S, _PEAKS), axis=1)
     xk = np.stack([best.p[pick], 1.0 - best.p[pick]], axis=1)
     profile = [xk, best.x[pick]] if k == 0 else [best.x[pick], xk]
