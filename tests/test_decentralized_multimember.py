@@ -100,17 +100,20 @@ def test_tightening_on_a_subset_of_vertex_profiles_keeps_every_profile_above_the
         vr = VertexRelaxation(Q)
         Vs, G = vr.game(lows, ups)
         # profiles of the box: random convex combinations of each member's vertices
-        samples = [[rng.dirichlet(np.full(V.shape[0], 0.3)) @ V for V in Vs] for _ in range(4000)]
-        vals = np.array([dec.stage_value(Q, xs) for xs in samples])
+        # 4000 profiles at once: member k's strategies are the rows of X[k] (n, m_k)
+        X = [rng.dirichlet(np.full(V.shape[0], 0.3), size=4000) @ V for V in Vs]
+        vals = np.einsum("na,nb,nc,abcd->nd", *X, Q).min(axis=1)
+        i = int(np.argmax(vals))   # the batched value is the one-profile stage value
+        assert abs(vals[i] - dec.stage_value(Q, [x[i] for x in X])) <= 1e-12
         level = float(np.quantile(vals, 0.9))
         columns = np.argsort(-G.sum(axis=1))[: max(8, G.shape[0] // 4)]
         coords = [(k, c) for k in range(3) for c in range(3)]
         ranges = coordinate_ranges(vr, lp, Vs, G, coords, level, columns=columns)
-        keep = [xs for xs, v in zip(samples, vals, strict=True) if v >= level]
+        keep = vals >= level
         for (k, c), r in zip(coords, ranges, strict=True):
             if r is None:
                 continue  # a restricted LP without a feasible point: no tightening, nothing to check
-            pts = np.array([xs[k][c] for xs in keep])
+            pts = X[k][keep, c]
             assert r[0] <= pts.min() and pts.max() <= r[1]
             checked += 1
     assert checked >= 9  # the restricted LPs were solved, so the check above did run

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_run import assert_refused
 from test_decentralized import chain_dec_value
 
 import teamgames as tg
@@ -155,10 +156,11 @@ def _cli(*args: str) -> tuple[int, str]:
     (("--jobs", "two"), "--jobs"), (("--scheduler", "tcp:/x:1"), "--scheduler"),
     (("--scheduler", "ftp://host:1"), "--scheduler"),
 ])
-def test_the_cli_refuses_bad_jobs_and_schedulers_with_one_line(args, word):
-    code, err = _cli(*args)
-    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-    assert word in err
+def test_the_cli_refuses_bad_jobs_and_schedulers_with_one_line(capsys, args, word):
+    # in this process (the refusal contract of tests/cli_run.py); test_the_cli_solves_with_two_jobs
+    # runs the entry point in a new interpreter
+    assert_refused(capsys, "solve", "--family", "prop1", "--m", "2", "--n", "3", "--gamma", "1/2",
+                   "--equilibrium", "decentralized", *args, fragment=word)
 
 
 def test_the_cli_solves_with_two_jobs():

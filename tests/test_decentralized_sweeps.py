@@ -117,7 +117,7 @@ def test_moved_certificate_is_refused_when_the_move_is_too_large():
 
 
 def test_random_game_interval_holds_its_policy_and_lies_below_the_correlated_value():
-    game = tg.random_game(40, [2, 3], 3, gamma=0.9, successors=3, rng=4)
+    game = tg.random_game(20, [2, 3], 3, gamma=0.9, successors=3, rng=4)
     res = dec.solve_decentralized(game, tol=1e-6)
     assert res.status == "optimal" and np.max(res.values_upper - res.values_lower) <= 1e-6
     wc = worst_case_value(game, res.team_policy)

@@ -198,7 +198,8 @@ def _plot_twice(capsys, tmp_path: Path, sweep_csv: Path, figure: str, suffix: st
     return first
 
 
-@pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])
+@pytest.mark.parametrize("suffix", [  # svg stays in the edit-test loop; each writer takes ~1 s
+    pytest.param("png", marks=pytest.mark.slow), "svg", pytest.param("pdf", marks=pytest.mark.slow)])
 def test_plot_of_a_sweep(capsys, tmp_path, sweep_csv, suffix):
     _plot_twice(capsys, tmp_path, sweep_csv, "value-intervals", suffix)
 
