@@ -82,6 +82,8 @@ LAYER_OF: dict[str, str] = {
     "teamgames.signal.levels": "solvers",
     "teamgames.signal.values": "solvers",
     "teamgames.learning": "solvers",
+    "teamgames.learning.tree_play": "solvers",
+    "teamgames.learning.tree_learners": "solvers",
     "teamgames.env": "solvers",
     "teamgames.tree.best_response": "solvers",
     "teamgames.tree.communication": "solvers",
