@@ -83,7 +83,8 @@ def test_fresh_signal_each_step_stays_below_tme_and_can_reach_it():
 
 
 def test_shared_signal_never_exceeds_tmecor_over_levels_and_adversaries():
-    for levels, adversary in ((3, "best-response"), (4, "learning"), (2, "uniform"), (2, "best-response-pure")):
+    for levels, adversary in ((3, "best-response"), (4, "learning"), (2, "uniform"), (2, "best-response-pure"),
+                              (2, "fictitious-play")):
         r = train_tree(GAME, TreeQConfig(signal="shared", levels=levels, episodes=1000), adversary=adversary,
                        rng=1)
         assert r.exact == _guess_value_profiles(r.strategy) <= Fraction(1, 2)

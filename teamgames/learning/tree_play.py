@@ -15,7 +15,10 @@ signal ``z``:
   bottom-up pass over the adversary's sequences (:mod:`teamgames.tree.best_response`) against the
   team reach ``rho(z)`` of that play, mixing uniformly the actions within a tie threshold of the
   optimum at each of its information sets (every such mixture is again a best response; the
-  deterministic ``best-response-pure`` plays the first optimal action);
+  deterministic ``best-response-pure`` plays the first optimal action); ``fictitious-play`` plays
+  instead the average of all its past best responses (the average of their realization plans, read
+  back as a behavioral strategy), as in fictitious play (Brown 1951; on sequence forms, Heinrich,
+  Lanctot and Silver 2015), which damps the cycling of best-response dynamics;
 * :class:`TreeLearningAdversary` -- epsilon-greedy Monte-Carlo control on its own information sets,
   ``Q(I, b) <- Q(I, b) + alpha [G - Q(I, b)]`` with ``G`` the episode's team payoff, minimized
   (Sutton and Barto 2018, section 5.4, every-visit constant-alpha);
@@ -35,13 +38,14 @@ from ..options import check_fraction, check_nonnegative
 from ..tree.best_response import leaf_weights
 from ..tree.model import NodeKind, TreeGame
 from ..tree.sequence_form import SequenceForm, sequence_form
+from ..tree.strategy import behavioral_from_plan, realization_plan
 
 __all__ = ["TreeTables", "Episodes", "sample_episodes", "TreeAdversary", "TreeBestResponseAdversary",
            "TreeLearningAdversary", "TreeUniformAdversary", "make_tree_adversary", "TREE_ADVERSARIES",
            "mixed_best_response", "batch_mean_step", "sample_behavior"]
 
 #: Names accepted by :func:`make_tree_adversary`.
-TREE_ADVERSARIES = ("best-response", "best-response-pure", "learning", "uniform")
+TREE_ADVERSARIES = ("best-response", "best-response-pure", "fictitious-play", "learning", "uniform")
 
 
 class TreeTables:
@@ -202,12 +206,16 @@ def mixed_best_response(sf: SequenceForm, owner: int, w: NDArray[np.float64], *,
 class TreeBestResponseAdversary:
     """An exact best response to the team's current play (see the module docstring)."""
 
-    def __init__(self, tables: TreeTables, *, ties: str = "uniform", tie_rtol: float = 1e-9) -> None:
+    def __init__(self, tables: TreeTables, *, ties: str = "uniform", tie_rtol: float = 1e-9,
+                 average: bool = False) -> None:
         if ties not in ("uniform", "pure"):
             raise ParameterError(f"ties: {ties!r} is not 'uniform' or 'pure'")
         self.tables = tables
-        self.name = "best-response" if ties == "uniform" else "best-response-pure"
+        self.name = ("fictitious-play" if average else "best-response" if ties == "uniform"
+                     else "best-response-pure")
         self.tie_rtol = check_nonnegative(tie_rtol, "tie_rtol") if ties == "uniform" else 0.0
+        self.average = bool(average)
+        self.plan_sum = np.zeros(tables.sf.n_sequences[tables.game.adversary])
         self.probs = np.where(tables.valid, 1.0, 0.0) / tables.n_actions[:, None]
 
     def act(self, infosets: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int64]:
@@ -219,9 +227,16 @@ class TreeBestResponseAdversary:
     def refresh(self, team_reach: NDArray[np.float64]) -> None:
         """Best-respond to the team reach ``rho(z)`` of the team's current play."""
         sf = self.tables.sf
+        adv = sf.game.adversary
         w = leaf_weights(sf, {}, team_reach=team_reach)
-        _, self.probs = mixed_best_response(sf, sf.game.adversary, w, tie_rtol=self.tie_rtol,
-                                            width=self.tables.A)
+        _, probs = mixed_best_response(sf, adv, w, tie_rtol=self.tie_rtol, width=self.tables.A)
+        if not self.average:
+            self.probs = probs
+            return
+        n = self.tables.n_actions
+        self.plan_sum += realization_plan(sf, adv, {int(i): probs[int(i), :n[i]] for i in sf.infosets_of(adv)})
+        for i, b in behavioral_from_plan(sf, adv, self.plan_sum).items():
+            self.probs[i, :b.size] = b
 
 
 class TreeLearningAdversary:
@@ -282,8 +297,9 @@ def batch_mean_step(table: NDArray[np.float64], index: tuple[NDArray[np.int64], 
 def make_tree_adversary(name: str, tables: TreeTables, *, alpha: float = 0.1, epsilon: float = 0.1
                         ) -> TreeAdversary:
     """The adversary model ``name`` (one of :data:`TREE_ADVERSARIES`) on ``tables``' tree."""
-    if name in ("best-response", "best-response-pure"):
-        return TreeBestResponseAdversary(tables, ties="uniform" if name == "best-response" else "pure")
+    if name in ("best-response", "best-response-pure", "fictitious-play"):
+        return TreeBestResponseAdversary(tables, ties="pure" if name == "best-response-pure" else "uniform",
+                                         average=name == "fictitious-play")
     if name == "learning":
         return TreeLearningAdversary(tables, alpha=alpha, epsilon=epsilon)
     if name == "uniform":
