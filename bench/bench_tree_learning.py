@@ -17,9 +17,12 @@ Usage::
 
     python bench/bench_tree_learning.py                 # about 5-10 minutes on 2 busy cores
     python bench/bench_tree_learning.py --quick         # a smoke run (seconds)
+    python bench/bench_tree_learning.py --from-json bench/results/bench_tree_learning.json  # redraw
 
 Writes ``bench/results/bench_tree_learning.json`` (with the 1-minute load average at the start and
-end of each game), the figure ``docs/figures/tree_learning.png`` and prints a markdown table.
+end of each game), the figure ``docs/figures/tree_learning.png`` and prints a markdown table: the
+final strategy's worst case over the seeds (median, min, max) and the median of the best worst case
+met on each learning curve (every curve point is a strategy whose exact worst case is known).
 """
 
 from __future__ import annotations
@@ -130,8 +133,9 @@ def _figure(cases: list[dict[str, Any]]) -> None:
 
 
 def _table(cases: list[dict[str, Any]]) -> str:
-    lines = ["| game | signal | adversary | setting | seeds | worst case: median [min, max] | TME | TMECor | TMECom |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| game | signal | adversary | setting | seeds | final worst case: median [min, max] "
+             "| best on the curve: median | TME | TMECor | TMECom |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for case in cases:
         v = case["values"]
         vals = " | ".join(f"{v[n]['lower']:.4f}" + ("" if v[n]["upper"] - v[n]["lower"] < 1e-6
@@ -140,8 +144,9 @@ def _table(cases: list[dict[str, Any]]) -> str:
         for row in case["runs"]:
             f = row["final"]
             sig = row["signal"] if row["signal"] == "none" else f"{row['signal']} K={row['levels']}"
+            best = float(np.median([max(c) for c in row["curves"]]))
             lines.append(f"| {case['label']} | {sig} | {row['adversary']} | {row['setting']} | {row['seeds']} | "
-                         f"{f['median']:.4f} [{f['min']:.4f}, {f['max']:.4f}] | {vals} |")
+                         f"{f['median']:.4f} [{f['min']:.4f}, {f['max']:.4f}] | {best:.4f} | {vals} |")
     return "\n".join(lines)
 
 
@@ -152,7 +157,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tme-seconds", type=float, default=60.0)
     ap.add_argument("--quick", action="store_true", help="2 seeds, 2000 episodes, Kuhn seat 2 only")
     ap.add_argument("--output", type=Path, default=RESULTS)
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="redraw the figure and the table from a results file (no runs)")
     args = ap.parse_args(argv)
+    if args.from_json is not None:
+        cases = json.loads(args.from_json.read_text())["cases"]
+        _figure(cases)
+        print(_table(cases))
+        return 0
     games = GAMES[:1] if args.quick else GAMES
     seeds, episodes = (2, 2000) if args.quick else (args.seeds, args.episodes)
     cases = []

@@ -58,6 +58,7 @@ from ..tree.evaluate import worst_case
 from ..tree.model import TreeGame
 from ..tree.strategy import Behavioral, ProfileDistribution, realization_plan
 from .adversaries import MistakeModel
+from .qlearning import _bonus_table, _schedule
 from .tree_play import Episodes, TreeTables, batch_mean_step, make_tree_adversary, sample_episodes
 
 __all__ = ["TreeQConfig", "TreeLearningResult", "train_tree", "train_tree_setting", "TREE_SETTINGS",
@@ -78,38 +79,38 @@ class TreeQConfig:
     signal, levels
         The signal mode (:data:`SIGNAL_MODES`) and its number of levels ``K`` (1 exactly for
         ``"none"``, at least 2 otherwise).
-    mi
-        ``lambda_I``, the weight of the mutual-information bonus (0: off; needs ``"shared"``).
     episodes, batch
         Episodes in total, and episodes sampled together per update.
+    eval_points
+        Points of the learning curve (each an exact worst case).
     alpha
         Monte-Carlo step size, in ``(0, 1]``.
     epsilon, decay
         Exploration, linear from ``epsilon[0]`` to ``epsilon[1]`` over the first ``decay``
         fraction of training.
+    mi
+        ``lambda_I``, the weight of the mutual-information bonus (0: off; needs ``"shared"``).
     mi_rate
         Step size of the level posterior ``q_i(z | I, a)``.
     refresh
         Batches between two best responses of the best-response adversary.
-    adversary_alpha, adversary_epsilon
-        The learning adversary's step size and exploration.
-    eval_points
-        Points of the learning curve (each an exact worst case).
+    adversary_epsilon, adversary_alpha
+        The learning adversary's exploration and step size.
     """
 
     signal: str = "none"
     levels: int = 1
-    mi: float = 0.0
     episodes: int = 20_000
     batch: int = 200
+    eval_points: int = 10
     alpha: float = 0.1
     epsilon: tuple[float, float] = (0.3, 0.02)
     decay: float = 0.8
+    mi: float = 0.0
     mi_rate: float = 0.05
     refresh: int = 1
-    adversary_alpha: float = 0.1
     adversary_epsilon: float = 0.1
-    eval_points: int = 10
+    adversary_alpha: float = 0.1
 
     def __post_init__(self) -> None:
         check_choice(self.signal, SIGNAL_MODES, "signal")
@@ -186,8 +187,7 @@ class _Team:
         """``(I, K, A)``: ``Q`` plus the MI bonus (``-inf`` at missing actions)."""
         if self.lam <= 0:
             return self.Q
-        bonus = np.log(np.transpose(self.post, (0, 2, 1))) + math.log(self.cfg.levels)
-        return self.Q + self.lam * bonus
+        return self.Q + self.lam * _bonus_table(self.post)
 
     def act(self, infosets: NDArray[np.int64], levels: NDArray[np.int64], episodes: NDArray[np.int64],
             rng: np.random.Generator) -> NDArray[np.int64]:
@@ -297,11 +297,6 @@ def greedy_tree_strategy(tables: TreeTables, decision: NDArray[np.float64], sign
     return tuple(out)
 
 
-def _epsilon(cfg: TreeQConfig, frac: float) -> float:
-    e0, e1 = cfg.epsilon
-    return e1 if cfg.decay <= 0 or frac >= cfg.decay else e0 + (e1 - e0) * frac / cfg.decay
-
-
 def train_tree(game: TreeGame, config: TreeQConfig | None = None, *, adversary: str = "best-response",
                mistakes: MistakeModel | None = None, rng: RngLike = None) -> TreeLearningResult:
     """Train the team's tables on ``game``'s information sets (see the module docstring).
@@ -348,7 +343,7 @@ def train_tree(game: TreeGame, config: TreeQConfig | None = None, *, adversary: 
     done = 0
     for b in range(n_batches):
         frac = b / n_batches
-        team.eps = _epsilon(cfg, frac)
+        team.eps = _schedule(cfg.epsilon[0], cfg.epsilon[1], frac, cfg.decay)
         team.lam = cfg.mi * scale * team.eps / max(cfg.epsilon[0], 1e-12)
         if b % cfg.refresh == 0:
             adv.refresh(_team_reach(team))
