@@ -122,7 +122,9 @@ def _figure(cases: list[dict[str, Any]]) -> None:
             ax.fill_between(x, c.min(axis=0), c.max(axis=0), color=colors[row["signal"]], alpha=0.2)
         for name, style in (("TME", ":"), ("TMECor", "--"), ("TMECom", "-.")):
             v = case["values"][name]
-            ax.axhline(v["lower"], color="k", ls=style, lw=1, label=f"{name} {v['lower']:.4f}")
+            lab = (f"{name} {v['lower']:.4f}" if v["upper"] - v["lower"] < 1e-6
+                   else f"{name} in [{v['lower']:.4f}, {v['upper']:.4f}]")
+            ax.axhline(v["lower"], color="k", ls=style, lw=1, label=lab)
         ax.set_title(case["label"], fontsize=9)
         ax.set_xlabel("episodes")
         ax.set_ylabel("exact worst case of the greedy team")
