@@ -188,3 +188,31 @@ def test_kuhn_learned_worst_cases_stay_below_the_certified_values():
         bound = cor.upper if signal == "shared" else tme.upper
         assert r.value <= bound + 1e-9
         assert np.all(r.curve_values <= bound + 1e-9)
+
+
+@pytest.mark.parametrize("signal, levels, member", [("shared", 3, None), ("each", 2, 1), ("none", 1, 0)])
+def test_team_reach_of_the_training_play_matches_its_samples(signal, levels, member):
+    # the best-response adversary answers the reach of the team's training play (exploration and
+    # mistakes included): it must be the leaf frequencies that play produces
+    from teamgames.learning.tree_learners import _Team, _team_reach
+
+    cfg = TreeQConfig(signal=signal, levels=levels, batch=20_000)
+    tables = TreeTables(GAME)
+    team = _Team(tables, cfg, MistakeModel("worst", 0.4, member))
+    gen = np.random.default_rng(11)
+    team.Q = np.where(tables.valid[:, None, :], gen.normal(size=team.Q.shape), -np.inf)
+    team.eps = 0.2
+    rho = _team_reach(team)
+    n = cfg.batch
+    team.who = gen.integers(0, 2, size=n) if member is None else np.full(n, member)
+    shared = gen.integers(0, levels, size=n) if signal == "shared" else None
+    ep = sample_episodes(tables, team, TreeUniformAdversary(tables), n=n, shared=shared, levels=levels,
+                         rng=gen)
+    # the leaf of an episode: its two members' actions and the adversary's (rows in episode order)
+    acts = ep.team[np.lexsort((ep.team[:, 1], ep.team[:, 0])), 3].reshape(n, 2)
+    leaf = acts[:, 0] * 4 + acts[:, 1] * 2 + ep.adversary[:, 2]
+    freq = np.bincount(leaf, minlength=8) / n
+    want = rho * 0.5  # uniform adversary: each leaf's reach times 1/2
+    order = np.argsort(tables.sf.leaves)  # leaves of the sequence form, in node order
+    want = want[order]
+    assert np.all(np.abs(freq - want) < 4 * np.sqrt(want * (1 - want) / n) + 1e-3)
