@@ -4,7 +4,10 @@ See :mod:`teamgames.learning.qlearning` (independent Q-learning on ``Q_i(s, z, a
 paper's mutual-information term), :mod:`teamgames.learning.policy_gradient` (independent policy
 gradient against a best-responding adversary, reaching the decentralized value without a signal),
 :mod:`teamgames.learning.adversaries` (adversary and mistake models) and
-:mod:`teamgames.learning.experiment` (the paper's NP / VA / GV / GM experiment).
+:mod:`teamgames.learning.experiment` (the paper's NP / VA / GV / GM experiment).  On game trees:
+:mod:`teamgames.learning.tree_learners` (Monte-Carlo learners on the members' information sets, with no
+signal, a shared ``z`` per episode or a fresh ``z`` per decision) and
+:mod:`teamgames.learning.tree_play` (sampled episodes and the tree adversaries).
 """
 
 from __future__ import annotations
