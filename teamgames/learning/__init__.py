@@ -5,8 +5,8 @@ paper's mutual-information term), :mod:`teamgames.learning.policy_gradient` (ind
 gradient against a best-responding adversary, reaching the decentralized value without a signal),
 :mod:`teamgames.learning.adversaries` (adversary and mistake models) and
 :mod:`teamgames.learning.experiment` (the paper's NP / VA / GV / GM experiment).  On game trees:
-:mod:`teamgames.learning.tree_learners` (Monte-Carlo learners on the members' information sets, with no
-signal, a shared ``z`` per episode or a fresh ``z`` per decision) and
+:mod:`teamgames.learning.tree_learners` (Monte-Carlo learners on the members' information sets,
+with no signal, a shared ``z`` per episode or a fresh ``z`` per decision) and
 :mod:`teamgames.learning.tree_play` (sampled episodes and the tree adversaries).
 """
 
