@@ -36,7 +36,7 @@ from typing import Any, Callable
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "bench_pursuit.json"
 DOCS_HEADING = "## Pursuit and the issue-19 floors"
-BASELINE = "2c91647"
+BASELINE = "83fdfc0"
 
 GOOF4 = "goofspiel(players=3,num_cards=4,imp_info=False,points_order=random)"
 GOOF5 = "goofspiel(players=3,num_cards=5,imp_info=False,points_order=random)"
