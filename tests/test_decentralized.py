@@ -620,3 +620,19 @@ def test_plain_iteration_reaches_the_mixing_game_value_in_more_sweeps():
     plain = dec.solve_decentralized(game, tol=1e-7, accelerate=False, max_iter=5000)
     assert plain.status == "optimal" and plain.lower <= v <= plain.upper
     assert plain.iterations > res.iterations
+
+
+def test_a_policy_that_gains_away_from_the_initial_state_is_kept():
+    # seed 0 of the acyclic test games: the sweeps find better strategies in states 1-3, which the
+    # initial state weighs almost nothing, while losing ~1e-10 there to rounding; a run that kept
+    # only the policy best at the initial distribution never closed those states' gaps (it ended at
+    # iteration_limit with per-state gaps of 3e-3). The state-by-state switch keeps both gains.
+    from test_acyclic import _random_acyclic
+
+    game = _random_acyclic(6, (2, 2), 2, 0).replace(discount=Fraction(999, 1000))
+    res = dec.solve_decentralized(game, tol=1e-6)
+    assert res.status == "optimal"
+    assert np.max(res.values_upper - res.values_lower) <= 1e-6
+    wc = worst_case_value(game, res.team_policy)  # the lower bounds are the policy's own values
+    assert np.all(res.values_lower <= wc.values + wc.error_bound + 1e-12)
+    assert np.all(wc.values - wc.error_bound <= res.values_upper + 1e-12)

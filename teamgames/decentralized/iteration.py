@@ -254,8 +254,7 @@ class PolicyIteration:
         run.trace.append({"sweep": run.iterations, "certified": run.certify,
                           "lower": float(p0 @ run.current.lower), "upper": float(p0 @ run.values_upper),
                           "seconds": time.perf_counter() - self.t0})
-        if float(p0 @ run.current.lower) >= float(p0 @ run.best.lower):
-            run.best = run.current
+        run.best = self._better(run.best, run.current)
         if float(np.max(run.values_upper - run.best.lower)) <= self.eps:
             run.status = Status.OPTIMAL
             return True
@@ -274,6 +273,39 @@ class PolicyIteration:
             run.certify = True
             run.stage_tol = self.stage_target
         return False
+
+    def _better(self, best: Evaluated, current: Evaluated) -> Evaluated:
+        """The better of the best policy so far and the sweep's, state by state.
+
+        Where neither policy's certified values dominate the other's, the policy that plays, in each
+        state, the strategies of the one with the higher value there is evaluated: its value is at
+        least the larger of the two in every state.  (With ``W = max(V_1, V_2)`` and the switched
+        policy ``pi``, ``T_pi W >= W`` state by state, because the worst-case Bellman operator of a
+        fixed team strategy is monotone; so ``V_pi = lim T_pi^k W >= W``, as in policy improvement
+        for Markov decision processes, Puterman 1994, Sec. 6.4.)  Without the switch, a policy that
+        gains at states the initial distribution weighs little would be dropped, and those states'
+        gaps would never close.
+        """
+        p0 = self.game.initial
+        if np.all(current.lower >= best.lower):
+            return current
+        if np.all(best.lower >= current.lower):
+            return best
+        take = current.lower >= best.lower
+        margs: list[list[tuple[Fraction, ...]]] = []
+        bx, cx = best.policy.exact_marginals, current.policy.exact_marginals
+        if bx is None or cx is None:  # every policy of a run has exact marginals; guard the type
+            return current if float(p0 @ current.lower) >= float(p0 @ best.lower) else best
+        for b_m, c_m in zip(bx, cx, strict=True):
+            margs.append([tuple(c_m[s]) if take[s] else tuple(b_m[s]) for s in range(self.game.n_states)])
+        switched = _evaluate(self.game, _product_policy(margs), self.use_exact, current.best_response)
+        kept = max((current, best), key=lambda e: float(p0 @ e.lower))
+        # the switched policy's value is at least both in exact terms; its certified float value can
+        # fall below by the evaluations' error bounds, so it is taken when it gains more than the
+        # tolerance at some state and loses at most a thousandth of it at the initial distribution
+        gain = float(np.max(switched.lower - kept.lower))
+        loss = float(p0 @ kept.lower) - float(p0 @ switched.lower)
+        return switched if gain > self.eps and loss <= 1e-3 * self.eps else kept
 
     def _next_point(self, ys: NDArray[np.float64], improvement: float) -> None:
         """Where the next sweep forms its stages: a safeguarded Newton point, else the policy's value.
