@@ -236,12 +236,13 @@ def test_cli_import_show_solve_kuhn(tmp_path):
     r = _cli("solve", "k.json", "--equilibrium", "all", "--format", "json", cwd=tmp_path)
     data = json.loads(r.stdout)
     cor, com = data["correlated"], data["communication"]
-    assert cor["status"] == com["status"] == "optimal" and data["decentralized"]["status"] == "unavailable"
+    assert cor["status"] == com["status"] == data["decentralized"]["status"] == "optimal"
     assert cor["upper"] - cor["lower"] <= 1e-9 and com["upper"] - com["lower"] <= 1e-9
     assert cor["lower"] <= com["upper"] + 1e-12
     r = _cli("solve", "k.json", "--equilibrium", "all", cwd=tmp_path)
     lines = r.stdout.splitlines()
     assert lines[0].startswith("TMECor (correlated): ") and lines[1].startswith("TMECom (communication): ")
+    assert lines[2].startswith("TME (decentralized): ") and "not certified" not in "".join(lines[:3])
     assert max(map(len, lines)) <= 100
 
 
@@ -251,8 +252,8 @@ def test_cli_refusals_are_one_line(tmp_path, capsys, monkeypatch):
     bad = tree_to_json(coin_and_guess())
     bad["nodes"][1]["prob"] = "x"
     (tmp_path / "bad.json").write_text(json.dumps(bad))
-    assert_refused(capsys, "solve", "t.json", "--equilibrium", "decentralized", fragment="not available yet")
-    assert_refused(capsys, "solve", "t.json", "--equilibrium", "both", fragment="not available yet")
+    assert_refused(capsys, "solve", "t.json", "--equilibrium", "communication", "--max-iter", "5",
+                   fragment="--max-iter")
     assert_refused(capsys, "solve", "t.json", "--backend", "highs", fragment="--backend")
     assert_refused(capsys, "solve", "bad.json", "--equilibrium", "communication", fragment="nodes[1].prob")
     assert_refused(capsys, "game", "show", "bad.json", fragment="nodes[1].prob")

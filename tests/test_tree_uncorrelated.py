@@ -172,3 +172,92 @@ def test_kuhn_three_players_adversary_seat_0() -> None:
     assert res.lower_exact is not None and res.lower_exact <= Fraction(5, 132)
     ev = worst_case(g, list(res.team_strategy), exact=True)  # type: ignore[arg-type]
     assert ev.exact == res.lower_exact
+
+
+# ---------------------------------------------------------------------------- the command line
+def _save(tmp_path, game: TreeGame, name: str = "t.json") -> str:
+    from teamgames.tree.format import save_tree
+
+    save_tree(game, tmp_path / name)
+    return name
+
+
+@pytest.mark.slow
+def test_cli_solve_all_on_a_tree_prints_tme(tmp_path, capsys, monkeypatch) -> None:
+    """Three-player matching pennies: TME = 0 (docs/games.md), TMECor = 1, so TMECor - TME = 1 and
+    no ratio (TME's lower bound is not positive); the text gives the three values first."""
+    import json
+
+    from cli_run import run_main
+
+    monkeypatch.chdir(tmp_path)
+    f = _save(tmp_path, matching_pennies())
+    code, out, _ = run_main(capsys, "solve", f, "--equilibrium", "all", "--tol", "1e-6", "--format", "json")
+    data = json.loads(out)
+    dec = data["decentralized"]
+    assert code == 0 and dec["status"] == "optimal" and dec["lower"] <= 0.0 <= dec["upper"]
+    assert dec["upper"] - dec["lower"] <= 1e-6 and data["correlated"]["exact"] == "1"
+    d = data["versus_decentralized"]["correlated"]
+    assert d["difference"]["lower"] <= 1.0 <= d["difference"]["upper"] and d["ratio"]["lower"] is None
+    code, out, _ = run_main(capsys, "solve", f, "--equilibrium", "all", "--tol", "1e-6")
+    lines = out.splitlines()
+    assert code == 0 and [ln.split(":")[0] for ln in lines[:3]] == [
+        "TMECor (correlated)", "TMECom (communication)", "TME (decentralized)"]
+    assert "TMECor - TME: in [" in out and "TMECor / TME" not in out
+    assert max(map(len, lines)) <= 100
+
+
+def test_cli_tme_moves_with_a_shift_of_the_payoffs(tmp_path, capsys, monkeypatch) -> None:
+    """Adding 10 to every payoff adds 10 to TME and TMECor (each is a max-min of an expectation over a
+    probability distribution of leaves): the difference is unchanged, and with both values positive the
+    ratio is printed and brackets (TMECor + 10) / (TME + 10)."""
+    import json
+
+    from cli_run import run_main
+
+    monkeypatch.chdir(tmp_path)
+    u = np.random.default_rng(20).integers(-3, 4, size=(2, 2, 2, 2))
+    out = {}
+    for shift in (0, 10):
+        f = _save(tmp_path, chance_game(u + shift), f"g{shift}.json")
+        code, text, _ = run_main(capsys, "solve", f, "--equilibrium", "both", "--tol", "1e-4",
+                                 "--format", "json")
+        assert code == 0
+        out[shift] = json.loads(text)
+    a, b = out[0], out[10]
+    for eq in ("correlated", "decentralized"):
+        assert b[eq]["lower"] - 10 <= a[eq]["upper"] + 1e-9 and a[eq]["lower"] <= b[eq]["upper"] - 10 + 1e-9
+    r = b["versus_decentralized"]["correlated"]["ratio"]
+    assert r["lower"] is not None and b["decentralized"]["lower"] > 0
+    cor, tme = b["correlated"], b["decentralized"]
+    assert r["lower"] <= cor["upper"] / tme["lower"] and cor["lower"] / tme["upper"] <= r["upper"] + 1e-12
+    code, text, _ = run_main(capsys, "solve", "g10.json", "--equilibrium", "both", "--tol", "1e-4")
+    assert "TMECor / TME: in [" in text and "TMECor - TME: in [" in text
+
+
+def test_cli_tme_node_limit_and_refusals(tmp_path, capsys, monkeypatch) -> None:
+    import json
+
+    from cli_run import assert_refused, run_main
+
+    monkeypatch.chdir(tmp_path)
+    u = np.random.default_rng(20).integers(-3, 4, size=(2, 2, 2, 2))
+    f = _save(tmp_path, chance_game(u))
+    code, text, _ = run_main(capsys, "solve", f, "--equilibrium", "decentralized", "--max-iter", "1",
+                             "--tol", "1e-9", "--format", "json")
+    dec = json.loads(text)["decentralized"]
+    assert code == 0 and dec["status"] == "node_limit" and dec["iterations"] == 1
+    assert dec["lower"] <= dec["upper"] and dec["parameters"]["max_nodes"] == 1
+    assert_refused(capsys, "solve", f, "--equilibrium", "correlated", "--max-iter", "3",
+                   fragment="--max-iter")
+    assert_refused(capsys, "solve", f, "--equilibrium", "decentralized", "--save-policy", "s.json",
+                   fragment="--save-policy")
+    b = TreeBuilder(n_team=3)
+    r = b.decision(player=0, infoset="a", actions=1)
+    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
+    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
+    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
+    b.leaf(payoff=0, parent=m, action=0)
+    g3 = _save(tmp_path, b.build(), "three.json")
+    assert_refused(capsys, "solve", g3, "--equilibrium", "all", fragment="team of 1 or 2")
+    assert_refused(capsys, "solve", g3, "--equilibrium", "both", fragment="has 3")

@@ -5,19 +5,23 @@
   (``SPEC`` ending in ``.efg``; players numbered from 1 as in the file);
 * ``game show FILE`` on a tree file: players, information sets, sequences, nodes and leaves;
 * ``solve FILE --equilibrium correlated|communication|decentralized|both|all`` on a tree file:
-  TMECor (``correlated``), TMECom (``communication``); the decentralized value of a tree (TME) is
-  not available yet and is refused (``both`` asks for it too; ``all`` reports it as unavailable);
-  ``-o FILE`` writes the TMECor distribution as a ``teamgames.tree-strategy/1`` file;
+  TMECor (``correlated``), TMECom (``communication``), TME (``decentralized``: the members'
+  independent behavioral strategies, :func:`teamgames.tree.uncorrelated.solve_uncorrelated`, a team
+  of one or two members; a larger team is refused); ``both`` is TMECor and TME, ``all`` the three;
+  ``--max-iter`` is TME's branch-and-bound node limit; ``--save-policy FILE`` writes the TMECor
+  distribution as a ``teamgames.tree-strategy/1`` file;
 * ``evaluate FILE STRATEGY`` on a tree file: the exact worst case of a ``teamgames.tree-strategy/1``
   team strategy (profiles or behavioral).
 
 JSON output of ``solve`` (``--format json``): ``{"game": name, "equilibrium": ..., "correlated":
-{...}, "communication": {...}, "decentralized": {...}, "difference": {...}, "ratio": {...}}`` with
-the values asked for, each :meth:`teamgames.tree.results.TreeSolveResult.to_json` (``lower``,
-``upper``, ``status``, ``exact``, ...), ``decentralized`` as ``{"lower": null, "upper": null,
-"status": "unavailable", "reason": ...}``; ``difference`` (TMECom - TMECor: ``lower``, ``upper``)
-and ``ratio`` (TMECom / TMECor, null with a ``reason`` unless both lower bounds are positive) when
-both values are computed.
+{...}, "communication": {...}, "decentralized": {...}, "difference": {...}, "ratio": {...},
+"versus_decentralized": {...}}`` with the values asked for, each
+:meth:`teamgames.tree.results.TreeSolveResult.to_json` (``lower``, ``upper``, ``status``,
+``exact``, ...); ``difference`` (TMECom - TMECor: ``lower``, ``upper``) and ``ratio`` (TMECom /
+TMECor, null with a ``reason`` unless both lower bounds are positive) when both values are
+computed; ``versus_decentralized`` when TME and another value are computed: per other value
+(``"correlated"``, ``"communication"``) its ``difference`` (that value - TME) and ``ratio`` (that
+value / TME), in the same form.
 """
 
 from __future__ import annotations
@@ -28,11 +32,13 @@ from typing import Any
 from ._common import emit, format_table
 
 __all__ = ["add_import_options", "wants_tree", "run_import", "run_show", "run_solve", "run_evaluate",
-           "tree_summary", "DECENTRALIZED_UNAVAILABLE"]
+           "tree_summary", "TREE_EQUILIBRIA"]
 
-#: The one-line refusal of the decentralized value on a tree.
-DECENTRALIZED_UNAVAILABLE = ("the decentralized value (TME) of a game tree is not available yet; "
-                             "use --equilibrium correlated, communication or all")
+#: The values each ``--equilibrium`` asks for on a tree, in the order they are printed.
+TREE_EQUILIBRIA = {"correlated": ("correlated",), "communication": ("communication",),
+                   "decentralized": ("decentralized",), "both": ("correlated", "decentralized"),
+                   "all": ("correlated", "communication", "decentralized")}
+_LABEL = {"correlated": "TMECor", "communication": "TMECom", "decentralized": "TME"}
 
 
 def add_import_options(p: argparse.ArgumentParser) -> None:
@@ -161,20 +167,34 @@ def _check_solve_options(args: argparse.Namespace) -> None:
     """Refuse by name the ``solve`` options that do not apply to a tree."""
     from ..errors import GameValidationError
 
-    if args.equilibrium in ("decentralized", "both"):
-        raise GameValidationError(f"--equilibrium {args.equilibrium}: {DECENTRALIZED_UNAVAILABLE}")
-    fixed = {"method": None, "backend": "simplex", "jobs": 1, "scheduler": None,
-             "family": None, "max_iter": None}
-    if args.save_policy is not None and args.equilibrium == "communication":
-        raise GameValidationError("--output: the team strategy of a tree written to a file is the "
-                                  "TMECor distribution; use --equilibrium correlated or all")
+    eqs = TREE_EQUILIBRIA[args.equilibrium]
+    fixed = {"method": None, "backend": "simplex", "jobs": 1, "scheduler": None, "family": None}
+    if "decentralized" not in eqs:
+        fixed["max_iter"] = None
+    if args.save_policy is not None and "correlated" not in eqs:
+        raise GameValidationError("--save-policy: writes a tree's TMECor distribution; use "
+                                  "--equilibrium correlated, both or all")
     for name, default in fixed.items():
         if getattr(args, name, default) != default:
+            if name == "max_iter":
+                raise GameValidationError("--max-iter: on a game tree it is TME's node limit "
+                                          "(--equilibrium decentralized, both or all)")
             raise GameValidationError(f"--{name.replace('_', '-')}: does not apply to a game tree")
 
 
+def _check_team(tree: Any, eqs: tuple[str, ...]) -> None:
+    """TME is computed for a team of one or two members: refuse a larger team in one line."""
+    from ..errors import GameValidationError
+
+    if "decentralized" in eqs and tree.n_team > 2:
+        raise GameValidationError(
+            f"--equilibrium: the decentralized value (TME) of a tree is computed for a team of 1 or 2 "
+            f"members (a bilinear program); this tree's team has {tree.n_team}; use correlated or "
+            f"communication")
+
+
 def _interval(a: Any, b: Any) -> dict[str, Any]:
-    """``TMECom - TMECor`` and ``TMECom / TMECor`` from the two certified intervals."""
+    """``a - b`` and ``a / b`` (e.g. TMECom - TMECor) from the two certified intervals."""
     diff = {"lower": a.lower - b.upper, "upper": a.upper - b.lower}
     ratio: dict[str, Any] = {"lower": None, "upper": None, "reason": None}
     if a.lower > 0 and b.lower > 0:
@@ -192,52 +212,75 @@ def _line(label: str, res: Any) -> str:
     return f"{label}: {res.value:.10g} in [{res.lower:.10g}, {res.upper:.10g}] ({status}{ex})"
 
 
-def run_solve(args: argparse.Namespace) -> int:
-    """``solve`` on a tree file: TMECor and/or TMECom, certified."""
-    from ..errors import GameValidationError
-    from ..numerics import fraction_str
+def _solve_all(args: argparse.Namespace, tree: Any, eqs: tuple[str, ...]) -> dict[str, Any]:
+    """The values asked for, each certified (TME reuses the TMECor result for its cap)."""
     from ..tree.communication import solve_communication
     from ..tree.correlated import solve_correlated
-    from ..tree.format import load_tree
+    from ..tree.uncorrelated import MAX_NODES, solve_uncorrelated
     from ._common import native_stdout_to_stderr
 
-    _check_solve_options(args)
-    tree = load_tree(args.game, memory_limit=getattr(args, "memory_limit", None))
-    if args.exact and not tree.is_exact:
-        raise GameValidationError("--exact needs a tree whose probabilities and payoffs are exact")
-    tol = args.tol
-    eqs = ["correlated", "communication"] if args.equilibrium == "all" else [args.equilibrium]
     results: dict[str, Any] = {}
     with native_stdout_to_stderr(args.format == "json"):
         for eq in eqs:
             if eq == "correlated":
-                results[eq] = solve_correlated(tree, tol=tol, exact=args.exact,
+                results[eq] = solve_correlated(tree, tol=args.tol, exact=args.exact,
                                                time_limit=args.time_limit)
+            elif eq == "communication":
+                results[eq] = solve_communication(tree, tol=args.tol, exact=args.exact)
             else:
-                results[eq] = solve_communication(tree, tol=tol, exact=args.exact)
+                nodes = MAX_NODES if args.max_iter is None else args.max_iter
+                results[eq] = solve_uncorrelated(tree, tol=args.tol, exact=args.exact, max_nodes=nodes,
+                                                 time_limit=args.time_limit,
+                                                 correlated=results.get("correlated"))
+    return results
+
+
+def _compare_lines(results: dict[str, Any], high: str, low: str, cmp: dict[str, Any]) -> list[str]:
+    """``HIGH - LOW`` always, ``HIGH / LOW`` only where both lower bounds are positive."""
+    from ..numerics import fraction_str
+
+    a, b = results[high], results[low]
+    d, r = cmp["difference"], cmp["ratio"]
+    exact = (f", exact {fraction_str(a.exact - b.exact)}"
+             if a.exact is not None and b.exact is not None else "")
+    lines = [f"{_LABEL[high]} - {_LABEL[low]}: in [{d['lower']:.6g}, {d['upper']:.6g}]{exact}"]
+    if r["lower"] is not None:
+        lines.append(f"{_LABEL[high]} / {_LABEL[low]}: in [{r['lower']:.6g}, {r['upper']:.6g}]")
+    return lines
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    """``solve`` on a tree file: TMECor, TMECom and/or TME, certified."""
+    from ..errors import GameValidationError
+    from ..tree.format import load_tree
+
+    _check_solve_options(args)
+    eqs = TREE_EQUILIBRIA[args.equilibrium]
+    tree = load_tree(args.game, memory_limit=getattr(args, "memory_limit", None))
+    if args.exact and not tree.is_exact:
+        raise GameValidationError("--exact needs a tree whose probabilities and payoffs are exact")
+    _check_team(tree, eqs)
+    results = _solve_all(args, tree, eqs)
     data: dict[str, Any] = {"game": tree.name, "equilibrium": args.equilibrium}
     for eq, res in results.items():
         data[eq] = res.to_json()
-    if args.equilibrium == "all":
-        data["decentralized"] = {"lower": None, "upper": None, "status": "unavailable",
-                                 "reason": DECENTRALIZED_UNAVAILABLE}
-        data.update(_interval(results["communication"], results["correlated"]))
+    pairs = [(h, lo) for h, lo in (("communication", "correlated"), ("correlated", "decentralized"),
+                                   ("communication", "decentralized")) if h in results and lo in results]
+    compared = {pair: _interval(results[pair[0]], results[pair[1]]) for pair in pairs}
+    if ("communication", "correlated") in compared:
+        data.update(compared[("communication", "correlated")])
+    versus = {h: c for (h, lo), c in compared.items() if lo == "decentralized"}
+    if versus:
+        data["versus_decentralized"] = versus
 
     def text() -> str:
-        lines = []
-        if "correlated" in results:
-            lines.append(_line("TMECor (correlated)", results["correlated"]))
-        if "communication" in results:
-            lines.append(_line("TMECom (communication)", results["communication"]))
-        if args.equilibrium == "all":
-            d, r = data["difference"], data["ratio"]
-            com, cor = results["communication"], results["correlated"]
-            exact = (f", exact {fraction_str(com.exact - cor.exact)}"
-                     if com.exact is not None and cor.exact is not None else "")
-            lines.append(f"TMECom - TMECor: in [{d['lower']:.6g}, {d['upper']:.6g}]{exact}")
-            lines.append(f"TMECom / TMECor: in [{r['lower']:.6g}, {r['upper']:.6g}]" if r["lower"]
-                         is not None else f"TMECom / TMECor: not shown ({r['reason']})")
-            lines.append("decentralized (TME): not available on game trees yet")
+        labels = {"correlated": "TMECor (correlated)", "communication": "TMECom (communication)",
+                  "decentralized": "TME (decentralized)"}
+        lines = [_line(labels[eq], res) for eq, res in results.items()]
+        for pair, cmp in compared.items():
+            lines += _compare_lines(results, *pair, cmp)
+        if any(cmp["ratio"]["lower"] is None for cmp in compared.values()):
+            lines.append("ratios: shown only where both lower bounds are positive")
         rows = [[eq, str(res.status), f"{res.gap:.3g}", res.method, str(res.iterations),
                  f"{res.seconds:.3f}"] for eq, res in results.items()]
         lines += ["", format_table(rows, header=["value", "status", "gap", "method", "iterations",

@@ -75,7 +75,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--equilibrium", choices=("correlated", "decentralized", "both", "communication", "all"),
                    default="correlated",
                    help="which value to compute (default: correlated); communication and all (with "
-                        "communication) apply to game trees (teamgames.tree/1 files)")
+                        "communication) apply to game trees (teamgames.tree/1 files), where "
+                        "decentralized is TME (a team of 1 or 2)")
     p.add_argument("--exact", action="store_true",
                    help="prove the exact rational value (rational games only, e.g. --gamma 9/10)")
     p.add_argument("--tol", type=positive_float, default=DEFAULT_TOL,
@@ -92,7 +93,8 @@ def add_parser(sub: Any) -> None:
                         "far (default: none; the solvers run to --tol under their work limits)")
     p.add_argument("--max-iter", type=int_between(1, MAX_ITERATIONS), default=None,
                    help="outer iterations: correlated strategy/value iterations, decentralized "
-                        "policy-iteration sweeps (default: the solver's own, 200/100000 and 100)")
+                        "policy-iteration sweeps (default: the solver's own, 200/100000 and 100); "
+                        "on a game tree: TME's branch-and-bound nodes (default: 20000)")
     p.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
                    help="decentralized: local worker processes for the stage solves of a sweep "
                         "(default: 1, in this process; -1: every core); the result is the same")

@@ -290,13 +290,13 @@ def _improve(P: _Program, plans: list[NDArray[np.float64]], value: float, *, rou
     return best, best_v
 
 
-def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None
-                    ) -> tuple[float, Fraction | None, TreeSolveResult | None]:
+def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None,
+                    given: TreeSolveResult | None) -> tuple[float, Fraction | None, TreeSolveResult | None]:
     """TMECor's proven upper bound (TME <= TMECor), or +inf when it cannot be had."""
     from .correlated import solve_correlated
 
     try:
-        res = solve_correlated(game, tol=tol, time_limit=time_limit)
+        res = given if given is not None else solve_correlated(game, tol=tol, time_limit=time_limit)
     except NotCertifiedError:
         return float("inf"), None, None
     if not res.info.get("upper_proven", True):
@@ -419,7 +419,8 @@ def _final(game: TreeGame, P: _Program, plans: list[NDArray[np.float64]], *, pro
 
 def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
                        max_nodes: int = MAX_NODES, time_limit: float | None = None,
-                       exact: bool = False) -> TreeSolveResult:
+                       exact: bool = False, correlated: TreeSolveResult | None = None
+                       ) -> TreeSolveResult:
     """TME: the value of a team whose members play independent behavioral strategies, certified.
 
     Parameters
@@ -436,6 +437,9 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
         Try harder to prove the value in exact rationals (more roundings of the profile; the game
         must have exact data).  The value is proven when the exact lower bound meets TMECor's exact
         upper bound (``TME = TMECor``).
+    correlated
+        A TMECor result of the same game already at hand (:func:`~teamgames.tree.correlated.
+        solve_correlated`), used for the cap and the candidate profiles instead of solving it again.
 
     Returns
     -------
@@ -469,7 +473,10 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     sf = sequence_form(game)
     P = _program(game, sf)
     eps = tol + rtol * game.payoff_range
-    cap, cap_q, cor = _correlated_cap(game, tol, time_limit)
+    if correlated is not None and correlated.equilibrium != "correlated":
+        raise GameValidationError("correlated: must be a TMECor result (equilibrium 'correlated'), "
+                                  f"not {correlated.equilibrium!r}")
+    cap, cap_q, cor = _correlated_cap(game, tol, time_limit, correlated)
     S = _Search(best=[np.ones(sf.n_sequences[m]) for m in P.members], best_v=-np.inf)
     S.best = _plans(P, np.ones(P.n_x))
     S.best_v = _value(P, S.best)
