@@ -4,8 +4,13 @@
   pure plans (its best response is pure): TME is at least the grid's best and at most the grid's best
   plus the grid's Lipschitz error;
 * three-player matching pennies as a tree: TME = 0, TMECor = 1 (derived in docs/games.md);
-* a team of one: TME is the zero-sum value (the communication LP, a second algorithm);
-* TME <= TMECor <= TMECom on small random trees.
+* a team of one: TME is the zero-sum value (the communication LP, a second algorithm; Kuhn poker's
+  -1/18, Kuhn 1950);
+* TME <= TMECor <= TMECom on small random trees;
+* where every member sees the state (an acyclic stochastic game unfolded into its tree), TME is the
+  stochastic model's E_dec: the subgame after each step is the same stage game whatever the history,
+  so TME decomposes into the backward induction of the stage team-maxmin problems that
+  ``solve_decentralized`` certifies (a second algorithm on a second model).
 """
 
 from __future__ import annotations
@@ -207,6 +212,7 @@ def test_cli_solve_all_on_a_tree_prints_tme(tmp_path, capsys, monkeypatch) -> No
     assert max(map(len, lines)) <= 100
 
 
+@pytest.mark.slow
 def test_cli_tme_moves_with_a_shift_of_the_payoffs(tmp_path, capsys, monkeypatch) -> None:
     """Adding 10 to every payoff adds 10 to TME and TMECor (each is a max-min of an expectation over a
     probability distribution of leaves): the difference is unchanged, and with both values positive the
@@ -261,3 +267,65 @@ def test_cli_tme_node_limit_and_refusals(tmp_path, capsys, monkeypatch) -> None:
     g3 = _save(tmp_path, b.build(), "three.json")
     assert_refused(capsys, "solve", g3, "--equilibrium", "all", fragment="team of 1 or 2")
     assert_refused(capsys, "solve", g3, "--equilibrium", "both", fragment="has 3")
+
+
+# ---------------------------------------------------------------------------- cross-checks
+def two_step_game(seed: int):
+    """An acyclic exact game: two members x 2 actions, adversary 2; S0 -> S1 | S2 -> end."""
+    import random
+    from fractions import Fraction
+
+    from teamgames.game import TeamGame
+
+    rng = random.Random(seed)
+    reward = [[[[Fraction(rng.randint(-4, 4), rng.choice((1, 2))) for _ in range(2)] for _ in range(2)]
+               for _ in range(2)] for _ in range(3)]
+    entries = []
+    for a1, a2, b in itertools.product(range(2), repeat=3):
+        entries += [[0, a1, a2, b, 1, Fraction(rng.randint(0, 4), 8)],
+                    [0, a1, a2, b, 2, Fraction(rng.randint(0, 4), 8)]]
+    return TeamGame.from_arrays(reward=reward, transition={"sparse": entries}, discount=1,
+                                initial=[1, 0, 0], states=["S0", "S1", "S2"], name=f"two-step {seed}")
+
+
+# seed 1: TME < TMECor, the branch-and-bound's own bound certifies it; seeds 0, 2: TME = TMECor
+@pytest.mark.parametrize("seed", [1, pytest.param(0, marks=pytest.mark.slow),
+                                  pytest.param(2, marks=pytest.mark.slow)])
+def test_unfolded_stochastic_game_has_tme_equal_to_e_dec(seed: int) -> None:
+    from teamgames.decentralized import solve_decentralized
+    from teamgames.tree.from_stochastic import tree_from_stochastic
+
+    game = two_step_game(seed)
+    dec = solve_decentralized(game, tol=1e-9)
+    tme = solve_uncorrelated(tree_from_stochastic(game), tol=1e-5)
+    assert tme.status == "optimal" and dec.status == "optimal"
+    assert tme.lower <= dec.upper + 1e-12 and dec.lower <= tme.upper + 1e-12
+
+
+@pytest.mark.slow
+def test_kuhn_two_players_team_of_one_is_minus_one_eighteenth() -> None:
+    """Kuhn (1950): the first player's value of two-player Kuhn poker is -1/18."""
+    from fractions import Fraction
+
+    pytest.importorskip("pyspiel")
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    res = solve_uncorrelated(import_openspiel_tree("kuhn_poker", team=[0], adversary=1), tol=1e-9)
+    assert res.status == "optimal" and res.lower - 1e-9 <= -1 / 18 <= res.upper + 1e-12
+    assert res.lower_exact is not None and res.lower_exact <= Fraction(-1, 18)
+
+
+@pytest.mark.slow
+def test_kuhn_three_players_seat_2_tme_equals_tmecor() -> None:
+    """Player 2 the adversary: TME = TMECor = -1/24 (a pure profile in TMECor's support attains it),
+    proven exactly, below TMECom = 0."""
+    from fractions import Fraction
+
+    pytest.importorskip("pyspiel")
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    g = import_openspiel_tree("kuhn_poker(players=3)", team=[0, 1], adversary=2)
+    cor = solve_correlated(g, exact=True)
+    res = solve_uncorrelated(g, exact=True, correlated=cor)
+    com = solve_communication(g, exact=True)
+    assert cor.exact == res.exact == Fraction(-1, 24) and com.exact is not None and com.exact >= cor.exact

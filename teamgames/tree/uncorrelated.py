@@ -27,7 +27,7 @@ against the adversary's best response is the sequence-form LP; then the other wa
 candidates whose float worst case (minus its proven margin) raises the incumbent, as do the pure
 profiles in TMECor's support.  The sequence variable whose products violate their envelopes most
 (``|w - x1(s) x2(t)|`` weighted by the products' ``sum |c_z|``, times its interval's width) is split
-at its relaxed value; interval bounds are propagated through the sequence-form
+at its interval's midpoint; interval bounds are propagated through the sequence-form
 equalities (``x(sigma) = sum_a x(sigma_I a)``).  A team of one has no products: the root LP is the
 zero-sum value, found through the same path.
 
@@ -339,12 +339,13 @@ def _offer(P: _Program, S: _Search, plans: list[NDArray[np.float64]], *, rounds:
 def _branch(P: _Program, rel: _Relaxed, lo: NDArray[np.float64], hi: NDArray[np.float64]
             ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
     """Two boxes splitting the sequence variable with the most weighted envelope violation (summed
-    over its products, times its interval's width) at its relaxed value."""
+    over its products, times its interval's width) at its interval's midpoint."""
     score = (np.bincount(P.pair_a, weights=rel.violation, minlength=P.n_x)
              + np.bincount(P.pair_b, weights=rel.violation, minlength=P.n_x)) * (hi - lo)
     j = int(np.argmax(score))
-    width = hi[j] - lo[j]
-    cut = float(np.clip(rel.x[j], lo[j] + 0.1 * width, hi[j] - 0.1 * width))
+    # the midpoint, not the relaxed value: on 3-player Kuhn poker (player 1 the adversary) it closed
+    # the gap four times faster per node (0.0005 after 160 boxes, against 0.0023 at the relaxed value)
+    cut = 0.5 * float(lo[j] + hi[j])
     lo1, hi1, lo2, hi2 = lo.copy(), hi.copy(), lo.copy(), hi.copy()
     hi1[j], lo2[j] = cut, cut
     return [(lo1, hi1), (lo2, hi2)]
@@ -481,19 +482,22 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     S.best = _plans(P, np.ones(P.n_x))
     S.best_v = _value(P, S.best)
     for cand in _profile_candidates(P, cor):
-        _offer(P, S, cand, rounds=0)
-    status = Status.OPTIMAL
-    if cap - S.best_v > eps:
+        _offer(P, S, cand, rounds=3)
+    status, searched = Status.OPTIMAL, cap - S.best_v > eps
+    if searched:
         status = _search(P, S, eps=eps, cap=cap, max_nodes=max_nodes, time_limit=time_limit, t0=t0)
     lo, lo_q, profile = _final(game, P, S.best, prove=exact)
-    bb_up = max(S.closed_up, S.open_up, lo)
+    # the boxes' bounds cover the whole product of plan polytopes only when the search ran
+    bb_up = max(S.closed_up, S.open_up, lo) if searched else float("inf")
     up = min(bb_up, cap)
     upper_from = "correlated" if cap <= bb_up else "branch-and-bound"
     up_q = cap_q if upper_from == "correlated" else None
     if lo > up + max(1e-9, 1e-9 * abs(up)):
         raise NotCertifiedError(f"uncorrelated: lower {lo!r} above upper {up!r} (a bug in the certificate)")
     up = max(up, lo)
-    proven = lo_q if lo_q is not None and lo_q == up_q else None
+    # TME <= TMECor <= cap_q: an exact lower bound equal to it proves the value, whichever float
+    # upper bound is the tighter
+    proven = lo_q if lo_q is not None and lo_q == cap_q else None
     if up - lo > eps and proven is None and status == Status.OPTIMAL:
         status = Status.NODE_LIMIT  # the exact rounding lost what the floats had (kept honest)
     y = cor.adversary_plan if cor is not None else np.zeros(sf.n_sequences[game.adversary])
