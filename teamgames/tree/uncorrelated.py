@@ -97,6 +97,8 @@ class _Program:
     g: NDArray[np.float64]
     v_bound: float
     c_error: float
+    top: sp.csr_array  # the dual rows [-M, F^T] of every box's LP (static)
+    A_eq: sp.csr_array  # the plan and RLT rows [G, 0] of every box's LP (static)
 
 
 def _program(game: TreeGame, sf: SequenceForm) -> _Program:
@@ -130,9 +132,12 @@ def _program(game: TreeGame, sf: SequenceForm) -> _Program:
         G = sp.vstack([G, R], format="csr")
         g = np.concatenate([g, np.zeros(R.shape[0])])
     total = float(np.abs(c).sum())
+    nv = F.shape[0]
+    top = sp.hstack([-M, F.T], format="csr")
+    A_eq = sp.hstack([G, sp.csr_array((G.shape[0], nv))], format="csr")
     return _Program(sf=sf, members=members, offsets=offsets, n_x=n_x, pair_a=pa, pair_b=pb,
                     pair_weight=pw, M=M, F=F, f=f, G=G, g=g, v_bound=total + 1.0,
-                    c_error=_gamma(sf.depth + 2) * total)
+                    c_error=_gamma(sf.depth + 2) * total, top=top, A_eq=A_eq)
 
 
 def _rlt_rows(E1: sp.csr_array, E2: sp.csr_array, offsets: tuple[int, ...], n_x: int) -> sp.csr_array:
@@ -194,12 +199,11 @@ def _relax(P: _Program, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> _Re
                            np.stack([-ua, -lb, np.ones(npair)], axis=1).ravel(),
                            np.stack([-la, -ub, np.ones(npair)], axis=1).ravel()])
     order = np.argsort(rows, kind="stable")
-    mc = sp.csr_array((vals[order], (rows[order], cols[order])), shape=(4 * npair, nz))
+    mc = sp.csr_array((vals[order], (rows[order], cols[order])), shape=(4 * npair, nz + nv))
     rhs_mc = np.stack([la * lb, ua * ub, -ua * lb, -la * ub], axis=1).ravel()
-    A_ub = sp.vstack([sp.hstack([-P.M, P.F.T]), sp.hstack([mc, sp.csr_array((4 * npair, nv))])],
-                     format="csr")
+    A_ub = sp.vstack([P.top, mc], format="csr")
     b_ub = np.concatenate([np.zeros(P.M.shape[0]), rhs_mc])
-    A_eq = sp.hstack([P.G, sp.csr_array((P.G.shape[0], nv))], format="csr")
+    A_eq = P.A_eq
     cost = np.concatenate([np.zeros(nz), -P.f])
     # the products' boxes, widened by 2u so that the rounded corner products hold every true product
     zlo = np.concatenate([lo, lo[P.pair_a] * lo[P.pair_b] * (1 - 2 * _U), np.full(nv, -P.v_bound)])

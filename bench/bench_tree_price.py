@@ -1,0 +1,266 @@
+"""The price of uncorrelation with hidden information: TME against TMECor and TMECom, and TME by SCIP.
+
+For each game tree (3-player Kuhn poker with each seat as the adversary, goofspiel with 3 players
+and hidden bids, tiny random trees) the three team values, each certified:
+
+* **TMECom** (:func:`teamgames.tree.communication.solve_communication`, tol 1e-9),
+* **TMECor** (:func:`teamgames.tree.correlated.solve_correlated`, tol 1e-9),
+* **TME** (:func:`teamgames.tree.uncorrelated.solve_uncorrelated`, tol 1e-6 under ``--tme-seconds``),
+
+with the differences TMECor - TME and TMECom - TME (intervals from the certified bounds), the ratio
+TMECor / TME where both lower bounds are positive, the tree's size (nodes, information sets,
+sequences per player) and the seconds of each solve.
+
+**SCIP** (``pyscipopt``, the ``bench`` extra) gets the same bilinear TME program, written out as
+
+.. math::
+
+    \\max_{x_1, x_2, v} f^\\top v \\quad \\text{s.t.} \\quad (F^\\top v)_t \\le
+        \\sum_{z:\\, \\sigma_{adv}(z) = t} c_z\\, x_1(\\sigma_1(z))\\, x_2(\\sigma_2(z)),
+    \\quad E_1 x_1 = e_1,\\; E_2 x_2 = e_2,\\; x \\ge 0,
+
+(the adversary's best response dualized, as in :mod:`teamgames.tree.uncorrelated`), with the
+absolute gap limit set to the gap our solver certified; the time each needs and the ratio are
+recorded.  SCIP's nonconvex quadratic constraints are handled by its spatial branch-and-bound
+(Vigerske and Gleixner 2018, "SCIP: global optimization of mixed-integer nonlinear programs in a
+branch-and-cut framework", Optimization Methods and Software 33).
+
+Leduc poker with 3 players is not attempted by default (``--leduc``): its TME program has one
+product variable per pair of the two members' sequences (the size is printed).
+
+Usage::
+
+    python bench/bench_tree_price.py                  # Kuhn seats, goofspiel 3 cards, random trees
+    python bench/bench_tree_price.py --skip-goofspiel --scip-seconds 60
+
+Prints a table, writes ``bench/results/bench_tree_price.json`` (with the 1-minute load average) and
+draws ``docs/figures/tree_price.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from teamgames.commands._common import format_table  # noqa: E402
+from teamgames.tree import TreeBuilder, TreeGame  # noqa: E402
+from teamgames.tree.communication import solve_communication  # noqa: E402
+from teamgames.tree.correlated import solve_correlated  # noqa: E402
+from teamgames.tree.sequence_form import sequence_form  # noqa: E402
+from teamgames.tree.uncorrelated import solve_uncorrelated  # noqa: E402
+
+RESULTS = ROOT / "bench" / "results" / "bench_tree_price.json"
+FIGURE = ROOT / "docs" / "figures" / "tree_price.png"
+
+
+def random_tree(seed: int) -> TreeGame:
+    """A fair coin c; member 0 sees c, member 1 sees nothing, the adversary sees member 0's action;
+    integer payoffs in [-3, 3] from ``numpy.random.default_rng(seed)``."""
+    u = np.random.default_rng(seed).integers(-3, 4, size=(2, 2, 2, 2))
+    b = TreeBuilder(n_team=2, name=f"random tree {seed}")
+    root = b.chance()
+    for c in range(2):
+        n0 = b.decision(player=0, infoset=f"m0:{c}", actions=2, parent=root, prob="1/2",
+                        team_keys=(f"m0:{c}", "m1"))
+        for a in range(2):
+            n1 = b.decision(player=1, infoset="m1", actions=2, parent=n0, action=a,
+                            team_keys=(f"m0:{c}:{a}", "m1"))
+            for bb in range(2):
+                n2 = b.decision(player=2, infoset=f"adv:{a}", actions=2, parent=n1, action=bb)
+                for d in range(2):
+                    b.leaf(payoff=int(u[c, a, bb, d]), parent=n2, action=d)
+    return b.build()
+
+
+def _sizes(tree: TreeGame) -> dict[str, Any]:
+    sf = sequence_form(tree)
+    members = list(tree.team)
+    return {"nodes": tree.n_nodes, "infosets": tree.n_infosets,
+            "sequences": [int(sf.n_sequences[p]) for p in range(tree.n_players)],
+            "products": int((sf.n_sequences[members[0]] - 1) * (sf.n_sequences[members[1]] - 1))}
+
+
+def _row(res: Any, seconds: float) -> dict[str, Any]:
+    return {"lower": res.lower, "upper": res.upper, "gap": res.gap, "status": str(res.status),
+            "exact": None if res.exact is None else str(res.exact), "iterations": res.iterations,
+            "seconds": seconds}
+
+
+def _values(tree: TreeGame, *, tme_seconds: float) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        t = time.perf_counter()
+        com = solve_communication(tree, tol=1e-9)
+        out["TMECom"] = _row(com, time.perf_counter() - t)
+        t = time.perf_counter()
+        cor = solve_correlated(tree, tol=1e-9)
+        out["TMECor"] = _row(cor, time.perf_counter() - t)
+        t = time.perf_counter()
+        tme = solve_uncorrelated(tree, tol=1e-6, time_limit=tme_seconds, max_nodes=10**7, correlated=cor)
+        out["TME"] = _row(tme, time.perf_counter() - t)  # without the TMECor solve it reuses
+        out["TME"]["upper_from"] = tme.info["upper_from"]
+    for high in ("TMECor", "TMECom"):
+        a, b = out[high], out["TME"]
+        out[f"{high}-TME"] = [a["lower"] - b["upper"], a["upper"] - b["lower"]]
+        out[f"{high}/TME"] = ([a["lower"] / b["upper"], a["upper"] / b["lower"]]
+                              if a["lower"] > 0 and b["lower"] > 0 else None)
+    return out
+
+
+def scip_tme(tree: TreeGame, *, absgap: float, seconds: float) -> dict[str, Any]:
+    """The TME bilinear program solved by SCIP to the absolute gap ``absgap`` (or its time limit)."""
+    from pyscipopt import Model, quicksum
+
+    sf = sequence_form(tree)
+    m1, m2 = tree.team
+    adv = tree.adversary
+    model = Model("tme")
+    model.hideOutput()
+    x = {p: [model.addVar(lb=0.0, ub=1.0, name=f"x{p}_{s}") for s in range(sf.n_sequences[p])]
+         for p in (m1, m2)}
+    for p in (m1, m2):
+        E, e = sf.constraints(p)
+        E = E.tocsr()
+        for k in range(E.shape[0]):
+            lo, hi = E.indptr[k], E.indptr[k + 1]
+            model.addCons(quicksum(float(a) * x[p][int(s)] for s, a in zip(E.indices[lo:hi], E.data[lo:hi], strict=True))
+                          == float(e[k]))
+    F, f = sf.constraints(adv)
+    bound = float(np.abs(sf.leaf_reach * sf.leaf_payoff).sum()) + 1.0
+    v = [model.addVar(lb=-bound, ub=bound, name=f"v{k}") for k in range(F.shape[0])]
+    c = sf.leaf_reach * sf.leaf_payoff
+    terms: dict[int, list[Any]] = {}
+    for z in range(c.size):
+        if c[z] != 0:
+            t = int(sf.leaf_seq[adv][z])
+            terms.setdefault(t, []).append(float(c[z]) * x[m1][int(sf.leaf_seq[m1][z])]
+                                           * x[m2][int(sf.leaf_seq[m2][z])])
+    FT = F.tocsc()
+    for t in range(F.shape[1]):
+        lo, hi = FT.indptr[t], FT.indptr[t + 1]
+        lhs = quicksum(float(a) * v[int(k)] for k, a in zip(FT.indices[lo:hi], FT.data[lo:hi], strict=True))
+        model.addCons(lhs <= quicksum(terms.get(t, [])))
+    model.setObjective(quicksum(float(f[k]) * v[k] for k in range(len(v)) if f[k] != 0), "maximize")
+    model.setParam("limits/absgap", absgap)
+    model.setParam("limits/time", seconds)
+    model.setParam("parallel/maxnthreads", 1)
+    t0 = time.perf_counter()
+    model.optimize()
+    secs = time.perf_counter() - t0
+    return {"status": model.getStatus(), "seconds": secs, "primal": model.getPrimalbound(),
+            "dual": model.getDualbound(), "gap": model.getDualbound() - model.getPrimalbound(),
+            "absgap": absgap, "nodes": model.getNNodes()}
+
+
+def _cases(args: argparse.Namespace) -> list[tuple[str, Any, bool]]:
+    """(label, a function building the tree, whether SCIP is run on it)."""
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    cases: list[tuple[str, Any, bool]] = []
+    for adv in (0, 1, 2):
+        team = [p for p in range(3) if p != adv]
+        cases.append((f"Kuhn 3p, adversary {adv}",
+                      lambda team=team, adv=adv: import_openspiel_tree("kuhn_poker(players=3)", team=team,
+                                                                       adversary=adv), True))
+    if not args.skip_goofspiel:
+        spec = "goofspiel(players=3,imp_info=True,num_cards=3)"
+        cases.append(("goofspiel 3p hidden, 3 cards",
+                      lambda: import_openspiel_tree(spec, team=[0, 1], adversary=2), False))
+    for seed in (19, 20, 21):
+        cases.append((f"random tree {seed}", lambda seed=seed: random_tree(seed), True))
+    return cases
+
+
+def _figure(rows: list[dict[str, Any]]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    x = np.arange(len(rows))
+    for k, (name, colour) in enumerate((("TME", "tab:red"), ("TMECor", "tab:blue"), ("TMECom", "tab:green"))):
+        lo = np.array([r[name]["lower"] for r in rows])
+        up = np.array([r[name]["upper"] for r in rows])
+        ax.bar(x + (k - 1) * 0.27, up, width=0.25, color=colour, alpha=0.8, label=name)
+        ax.errorbar(x + (k - 1) * 0.27, up, yerr=[up - lo, np.zeros_like(up)], fmt="none", ecolor="k",
+                    capsize=2)
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(x, [r["case"] for r in rows], rotation=20, ha="right", fontsize=8)
+    ax.set_ylabel("team value (certified interval)")
+    ax.set_title("The price of uncorrelation: TME <= TMECor <= TMECom")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    FIGURE.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(FIGURE, dpi=120)
+
+
+def _print(rows: list[dict[str, Any]]) -> None:
+    def iv(pair: list[float] | None) -> str:
+        return "-" if pair is None else f"[{pair[0]:.6g}, {pair[1]:.6g}]"
+
+    table = [[r["case"], f"{r['TME']['lower']:.7g}" + ("" if r["TME"]["status"] == "optimal" else "*"),
+              f"{r['TMECor']['lower']:.7g}", f"{r['TMECom']['lower']:.7g}", iv(r["TMECor-TME"]),
+              iv(r["TMECor/TME"]), str(r["TME"]["iterations"]), str(r["nodes"]), str(r["infosets"]),
+              "/".join(map(str, r["sequences"])), f"{r['TME']['seconds']:.1f}",
+              f"{r['TMECor']['seconds']:.1f}"] for r in rows]
+    print(format_table(table, header=["game", "TME", "TMECor", "TMECom", "TMECor-TME", "ratio",
+                                      "boxes", "nodes", "infosets", "sequences", "TME s", "Cor s"]))
+    print("* not certified within the budget; TME's interval: "
+          + "; ".join(f"{r['case']}: [{r['TME']['lower']:.7g}, {r['TME']['upper']:.7g}]"
+                      for r in rows if r["TME"]["status"] != "optimal"))
+    scip = [r for r in rows if "scip" in r]
+    if scip:
+        print(format_table([[r["case"], f"{r['TME']['gap']:.2g}", f"{r['TME']['seconds']:.2f}",
+                             r["scip"]["status"], f"{r['scip']['gap']:.2g}", f"{r['scip']['seconds']:.2f}",
+                             f"{r['scip']['seconds'] / max(r['TME']['seconds'], 1e-9):.1f}"] for r in scip],
+                           header=["game", "our gap", "our s", "SCIP status", "SCIP gap", "SCIP s",
+                                   "SCIP s / our s"]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tme-seconds", type=float, default=120.0, help="TME's time budget per tree")
+    ap.add_argument("--scip-seconds", type=float, default=300.0, help="SCIP's time limit per tree")
+    ap.add_argument("--skip-goofspiel", action="store_true")
+    ap.add_argument("--skip-scip", action="store_true")
+    args = ap.parse_args()
+    rows = []
+    for label, build, with_scip in _cases(args):
+        load = os.getloadavg()[0]
+        t = time.perf_counter()
+        tree = build()
+        row: dict[str, Any] = {"case": label, "game": tree.name, "load_start": load,
+                               "build_seconds": time.perf_counter() - t, **_sizes(tree)}
+        row.update(_values(tree, tme_seconds=args.tme_seconds))
+        if with_scip and not args.skip_scip:
+            row["scip"] = scip_tme(tree, absgap=max(row["TME"]["gap"], 1e-9), seconds=args.scip_seconds)
+        row["load_end"] = os.getloadavg()[0]
+        rows.append(row)
+        print(f"{label}: TME [{row['TME']['lower']:.7g}, {row['TME']['upper']:.7g}] {row['TME']['status']}"
+              f" {row['TME']['seconds']:.1f} s, load {load:.2f}", flush=True)
+    _print(rows)
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps({"command": " ".join(["python", *sys.argv]), "python": platform.python_version(),
+                                   "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                                   "tme_seconds": args.tme_seconds, "scip_seconds": args.scip_seconds,
+                                   "rows": rows}, indent=1) + "\n")
+    _figure(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
