@@ -190,45 +190,91 @@ def _figure(rows: list[dict[str, Any]]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 4))
-    x = np.arange(len(rows))
-    for k, (name, colour) in enumerate((("TME", "tab:red"), ("TMECor", "tab:blue"), ("TMECom", "tab:green"))):
-        lo = np.array([r[name]["lower"] for r in rows])
-        up = np.array([r[name]["upper"] for r in rows])
-        ax.bar(x + (k - 1) * 0.27, up, width=0.25, color=colour, alpha=0.8, label=name)
-        ax.errorbar(x + (k - 1) * 0.27, up, yerr=[up - lo, np.zeros_like(up)], fmt="none", ecolor="k",
-                    capsize=2)
-    ax.axhline(0, color="k", lw=0.6)
-    ax.set_xticks(x, [r["case"] for r in rows], rotation=20, ha="right", fontsize=8)
-    ax.set_ylabel("team value (certified interval)")
-    ax.set_title("The price of uncorrelation: TME <= TMECor <= TMECom")
-    ax.legend(fontsize=8)
+    groups = [[r for r in rows if r["case"].startswith("Kuhn")],
+              [r for r in rows if not r["case"].startswith("Kuhn")]]
+    groups = [g for g in groups if g]
+    fig, axes = plt.subplots(1, len(groups), figsize=(10, 4),
+                             gridspec_kw={"width_ratios": [len(g) for g in groups]}, squeeze=False)
+    for ax, group in zip(axes[0], groups, strict=True):
+        x = np.arange(len(group))
+        for k, (name, colour) in enumerate((("TME", "tab:red"), ("TMECor", "tab:blue"),
+                                            ("TMECom", "tab:green"))):
+            lo = np.array([r[name]["lower"] for r in group])
+            up = np.array([r[name]["upper"] for r in group])
+            ax.bar(x + (k - 1) * 0.27, up, width=0.25, color=colour, alpha=0.8, label=name)
+            ax.errorbar(x + (k - 1) * 0.27, up, yerr=[up - lo, np.zeros_like(up)], fmt="none",
+                        ecolor="k", capsize=2)
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xticks(x, [_short(r["case"]) for r in group], rotation=20, ha="right", fontsize=8)
+    axes[0][0].set_ylabel("team value (certified interval; whisker: lower bound)")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle("The price of uncorrelation with hidden information: TME <= TMECor <= TMECom")
     fig.tight_layout()
     FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURE, dpi=120)
 
 
-def _print(rows: list[dict[str, Any]]) -> None:
-    def iv(pair: list[float] | None) -> str:
-        return "-" if pair is None else f"[{pair[0]:.6g}, {pair[1]:.6g}]"
+def _iv(pair: list[float] | None, digits: int = 6) -> str:
+    return "-" if pair is None else f"[{pair[0]:.{digits}g}, {pair[1]:.{digits}g}]"
 
-    table = [[r["case"], f"{r['TME']['lower']:.7g}" + ("" if r["TME"]["status"] == "optimal" else "*"),
-              f"{r['TMECor']['lower']:.7g}", f"{r['TMECom']['lower']:.7g}", iv(r["TMECor-TME"]),
-              iv(r["TMECor/TME"]), str(r["TME"]["iterations"]), str(r["nodes"]), str(r["infosets"]),
-              "/".join(map(str, r["sequences"])), f"{r['TME']['seconds']:.1f}",
-              f"{r['TMECor']['seconds']:.1f}"] for r in rows]
-    print(format_table(table, header=["game", "TME", "TMECor", "TMECom", "TMECor-TME", "ratio",
-                                      "boxes", "nodes", "infosets", "sequences", "TME s", "Cor s"]))
-    print("* not certified within the budget; TME's interval: "
-          + "; ".join(f"{r['case']}: [{r['TME']['lower']:.7g}, {r['TME']['upper']:.7g}]"
-                      for r in rows if r["TME"]["status"] != "optimal"))
+
+def _tme(r: dict[str, Any]) -> str:
+    t = r["TME"]
+    if t["status"] == "optimal":
+        return f"{t['lower']:.7g}"
+    return f"[{t['lower']:.7g}, {t['upper']:.7g}] ({t['status']})"
+
+
+def _short(case: str) -> str:
+    return (case.replace("Kuhn 3p, adversary ", "Kuhn, adv ").replace("goofspiel 3p hidden, 3 cards", "goofspiel 3")
+            .replace("random tree", "random"))
+
+
+def _print(rows: list[dict[str, Any]]) -> None:
+    """Two tables that fit 100 columns (values; sizes and seconds), SCIP's, then a Markdown table."""
+    rows = [{**r, "case": _short(r["case"])} for r in rows]
+    print(format_table([[r["case"], _tme(r), f"{r['TMECor']['lower']:.7g}", f"{r['TMECom']['lower']:.7g}",
+                         _iv(r["TMECor/TME"], 4)] for r in rows],
+                       header=["game", "TME", "TMECor", "TMECom", "TMECor/TME"]))
+    print()
+    print(format_table([[r["case"], _iv(r["TMECor-TME"], 3), _iv(r["TMECom-TME"], 3),
+                         str(r["TME"]["iterations"]), str(r["nodes"]), str(r["infosets"]),
+                         "/".join(map(str, r["sequences"])), f"{r['TME']['seconds']:.1f}",
+                         f"{r['TMECor']['seconds']:.1f}"] for r in rows],
+                       header=["game", "TMECor-TME", "TMECom-TME", "boxes", "nodes", "infosets",
+                               "sequences", "TME s", "Cor s"]))
     scip = [r for r in rows if "scip" in r]
     if scip:
-        print(format_table([[r["case"], f"{r['TME']['gap']:.2g}", f"{r['TME']['seconds']:.2f}",
-                             r["scip"]["status"], f"{r['scip']['gap']:.2g}", f"{r['scip']['seconds']:.2f}",
-                             f"{r['scip']['seconds'] / max(r['TME']['seconds'], 1e-9):.1f}"] for r in scip],
-                           header=["game", "our gap", "our s", "SCIP status", "SCIP gap", "SCIP s",
-                                   "SCIP s / our s"]))
+        print()
+        print(format_table([[r["case"], f"{r['TME']['gap']:.2g}", f"{_ours(r):.2f}", r["scip"]["status"],
+                             f"{r['scip']['gap']:.2g}", f"{r['scip']['seconds']:.1f}", _speedup(r)]
+                            for r in scip],
+                           header=["game", "our gap", "our s", "SCIP", "SCIP gap", "SCIP s", "SCIP/ours"]))
+    print("\nMarkdown:\n")
+    print("| game | TME | TMECor | TMECom | TMECor - TME | TMECom - TME | TMECor / TME | boxes | nodes "
+          "| infosets | sequences | TME s | TMECor s | SCIP (gap, s) | SCIP s / ours |")
+    print("|---|---|---|---|---|---|---|---:|---:|---:|---|---:|---:|---|---|")
+    for r in rows:
+        sc = (f"{r['scip']['status']}, {r['scip']['gap']:.2g}, {r['scip']['seconds']:.1f}"
+              if "scip" in r else "-")
+        print(f"| {r['case']} | {_tme(r)} | {r['TMECor']['lower']:.7g} | {r['TMECom']['lower']:.7g} "
+              f"| {_iv(r['TMECor-TME'], 3)} | {_iv(r['TMECom-TME'], 3)} | {_iv(r['TMECor/TME'], 4)} "
+              f"| {r['TME']['iterations']} | {r['nodes']} | {r['infosets']} | "
+              f"{'/'.join(map(str, r['sequences']))} | {r['TME']['seconds']:.1f} | "
+              f"{r['TMECor']['seconds']:.1f} | {sc} | {_speedup(r) if 'scip' in r else '-'} |")
+
+
+def _ours(r: dict[str, Any]) -> float:
+    """Our TME seconds including the TMECor solve its cap and candidates come from."""
+    return float(r["TME"]["seconds"] + r["TMECor"]["seconds"])
+
+
+def _speedup(r: dict[str, Any]) -> str:
+    """SCIP's seconds over ours; a lower bound ('>') when SCIP stopped short of our gap."""
+    ratio = r["scip"]["seconds"] / max(_ours(r), 1e-9)
+    if r["scip"]["gap"] > max(r["TME"]["gap"], r["scip"]["absgap"]) + 1e-12:
+        return f"> {ratio:.1f}"
+    return f"{ratio:.2g}"
 
 
 def main() -> int:
@@ -237,7 +283,15 @@ def main() -> int:
     ap.add_argument("--scip-seconds", type=float, default=300.0, help="SCIP's time limit per tree")
     ap.add_argument("--skip-goofspiel", action="store_true")
     ap.add_argument("--skip-scip", action="store_true")
+    ap.add_argument("--from-json", action="store_true",
+                    help="print the tables and draw the figure from bench/results/bench_tree_price.json")
     args = ap.parse_args()
+    if args.from_json:
+        saved = json.loads(RESULTS.read_text())
+        print(f"{saved['date']}: {saved['command']}")
+        _print(saved["rows"])
+        _figure(saved["rows"])
+        return 0
     rows = []
     for label, build, with_scip in _cases(args):
         load = os.getloadavg()[0]
