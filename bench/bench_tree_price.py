@@ -55,7 +55,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from teamgames.commands._common import format_table  # noqa: E402
-from teamgames.tree import TreeBuilder, TreeGame  # noqa: E402
+from teamgames.tree import TreeGame  # noqa: E402
 from teamgames.tree.communication import solve_communication  # noqa: E402
 from teamgames.tree.correlated import solve_correlated  # noqa: E402
 from teamgames.tree.sequence_form import sequence_form  # noqa: E402
@@ -66,22 +66,12 @@ FIGURE = ROOT / "docs" / "figures" / "tree_price.png"
 
 
 def random_tree(seed: int) -> TreeGame:
-    """A fair coin c; member 0 sees c, member 1 sees nothing, the adversary sees member 0's action;
-    integer payoffs in [-3, 3] from ``numpy.random.default_rng(seed)``."""
-    u = np.random.default_rng(seed).integers(-3, 4, size=(2, 2, 2, 2))
-    b = TreeBuilder(n_team=2, name=f"random tree {seed}")
-    root = b.chance()
-    for c in range(2):
-        n0 = b.decision(player=0, infoset=f"m0:{c}", actions=2, parent=root, prob="1/2",
-                        team_keys=(f"m0:{c}", "m1"))
-        for a in range(2):
-            n1 = b.decision(player=1, infoset="m1", actions=2, parent=n0, action=a,
-                            team_keys=(f"m0:{c}:{a}", "m1"))
-            for bb in range(2):
-                n2 = b.decision(player=2, infoset=f"adv:{a}", actions=2, parent=n1, action=bb)
-                for d in range(2):
-                    b.leaf(payoff=int(u[c, a, bb, d]), parent=n2, action=d)
-    return b.build()
+    """A fair coin c that member 0 sees, a blind member 1 and a blind adversary; integer payoffs in
+    [-3, 3] from ``numpy.random.default_rng(seed)`` (``chance_game`` of tests/test_tree_uncorrelated.py)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_tree_uncorrelated import chance_game
+
+    return chance_game(np.random.default_rng(seed).integers(-3, 4, size=(2, 2, 2, 2)))
 
 
 def _sizes(tree: TreeGame) -> dict[str, Any]:
@@ -283,22 +273,28 @@ def main() -> int:
     ap.add_argument("--scip-seconds", type=float, default=300.0, help="SCIP's time limit per tree")
     ap.add_argument("--skip-goofspiel", action="store_true")
     ap.add_argument("--skip-scip", action="store_true")
+    ap.add_argument("--only", metavar="TEXT", default=None,
+                    help="run only the cases whose label contains TEXT and replace those rows of the "
+                         "saved results (the other rows are kept)")
     ap.add_argument("--from-json", action="store_true",
                     help="print the tables and draw the figure from bench/results/bench_tree_price.json")
     args = ap.parse_args()
     if args.from_json:
         saved = json.loads(RESULTS.read_text())
-        print(f"{saved['date']}: {saved['command']}")
+        print("\n".join(saved["commands"]))
         _print(saved["rows"])
         _figure(saved["rows"])
         return 0
     rows = []
     for label, build, with_scip in _cases(args):
+        if args.only is not None and args.only not in label:
+            continue
         load = os.getloadavg()[0]
         t = time.perf_counter()
         tree = build()
         row: dict[str, Any] = {"case": label, "game": tree.name, "load_start": load,
-                               "build_seconds": time.perf_counter() - t, **_sizes(tree)}
+                               "build_seconds": time.perf_counter() - t, "date": time.strftime(
+                                   "%Y-%m-%d %H:%M UTC", time.gmtime()), **_sizes(tree)}
         row.update(_values(tree, tme_seconds=args.tme_seconds))
         if with_scip and not args.skip_scip:
             row["scip"] = scip_tme(tree, absgap=max(row["TME"]["gap"], 1e-9), seconds=args.scip_seconds)
@@ -306,10 +302,19 @@ def main() -> int:
         rows.append(row)
         print(f"{label}: TME [{row['TME']['lower']:.7g}, {row['TME']['upper']:.7g}] {row['TME']['status']}"
               f" {row['TME']['seconds']:.1f} s, load {load:.2f}", flush=True)
+    command = " ".join(["python", *sys.argv])
+    date = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    saved: dict[str, Any] = {"commands": [], "rows": []}
+    if args.only is not None and RESULTS.exists():
+        saved = json.loads(RESULTS.read_text())
+    new = {r["case"] for r in rows}
+    rows = [r for r in saved["rows"] if r["case"] not in new] + rows
+    order = [label for label, _, _ in _cases(args)]
+    rows.sort(key=lambda r: order.index(r["case"]) if r["case"] in order else len(order))
     _print(rows)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({"command": " ".join(["python", *sys.argv]), "python": platform.python_version(),
-                                   "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    RESULTS.write_text(json.dumps({"commands": [*saved["commands"], f"{date}: {command}"],
+                                   "python": platform.python_version(), "cpus": os.cpu_count(),
                                    "tme_seconds": args.tme_seconds, "scip_seconds": args.scip_seconds,
                                    "rows": rows}, indent=1) + "\n")
     _figure(rows)

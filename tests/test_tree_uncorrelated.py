@@ -68,6 +68,17 @@ def chance_game(u: np.ndarray) -> TreeGame:
     return b.build()
 
 
+def team_of_three() -> TreeGame:
+    """A one-path tree with three members, one action each (TME takes a team of at most two)."""
+    b = TreeBuilder(n_team=3)
+    r = b.decision(player=0, infoset="a", actions=1)
+    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
+    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
+    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
+    b.leaf(payoff=0, parent=m, action=0)
+    return b.build()
+
+
 def grid_best(u: np.ndarray, n: int) -> float:
     """max over p0, p1, q on a grid of min over d of the team's expected payoff (brute force)."""
     g = np.linspace(0.0, 1.0, n + 1)
@@ -153,14 +164,8 @@ def test_bad_options_and_teams_of_three() -> None:
         solve_uncorrelated(g, max_nodes=0)
     with pytest.raises(ParameterError, match="tol"):
         solve_uncorrelated(g, tol=-1.0)
-    b = TreeBuilder(n_team=3)
-    r = b.decision(player=0, infoset="a", actions=1)
-    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
-    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
-    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
-    b.leaf(payoff=0, parent=m, action=0)
     with pytest.raises(GameValidationError, match="n_team"):
-        solve_uncorrelated(b.build())
+        solve_uncorrelated(team_of_three())
 
 
 @pytest.mark.slow
@@ -258,13 +263,7 @@ def test_cli_tme_node_limit_and_refusals(tmp_path, capsys, monkeypatch) -> None:
                    fragment="--max-iter")
     assert_refused(capsys, "solve", f, "--equilibrium", "decentralized", "--save-policy", "s.json",
                    fragment="--save-policy")
-    b = TreeBuilder(n_team=3)
-    r = b.decision(player=0, infoset="a", actions=1)
-    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
-    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
-    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
-    b.leaf(payoff=0, parent=m, action=0)
-    g3 = _save(tmp_path, b.build(), "three.json")
+    g3 = _save(tmp_path, team_of_three(), "three.json")
     assert_refused(capsys, "solve", g3, "--equilibrium", "all", fragment="team of 1 or 2")
     assert_refused(capsys, "solve", g3, "--equilibrium", "both", fragment="has 3")
 
