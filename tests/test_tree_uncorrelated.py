@@ -4,8 +4,13 @@
   pure plans (its best response is pure): TME is at least the grid's best and at most the grid's best
   plus the grid's Lipschitz error;
 * three-player matching pennies as a tree: TME = 0, TMECor = 1 (derived in docs/games.md);
-* a team of one: TME is the zero-sum value (the communication LP, a second algorithm);
-* TME <= TMECor <= TMECom on small random trees.
+* a team of one: TME is the zero-sum value (the communication LP, a second algorithm; Kuhn poker's
+  -1/18, Kuhn 1950);
+* TME <= TMECor <= TMECom on small random trees;
+* where every member sees the state (an acyclic stochastic game unfolded into its tree), TME is the
+  stochastic model's E_dec: the subgame after each step is the same stage game whatever the history,
+  so TME decomposes into the backward induction of the stage team-maxmin problems that
+  ``solve_decentralized`` certifies (a second algorithm on a second model).
 """
 
 from __future__ import annotations
@@ -60,6 +65,17 @@ def chance_game(u: np.ndarray) -> TreeGame:
                 n2 = b.decision(player=2, infoset="adv", actions=2, parent=n1, action=bb)
                 for d in range(2):
                     b.leaf(payoff=int(u[c, a, bb, d]), parent=n2, action=d)
+    return b.build()
+
+
+def team_of_three() -> TreeGame:
+    """A one-path tree with three members, one action each (TME takes a team of at most two)."""
+    b = TreeBuilder(n_team=3)
+    r = b.decision(player=0, infoset="a", actions=1)
+    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
+    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
+    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
+    b.leaf(payoff=0, parent=m, action=0)
     return b.build()
 
 
@@ -148,14 +164,8 @@ def test_bad_options_and_teams_of_three() -> None:
         solve_uncorrelated(g, max_nodes=0)
     with pytest.raises(ParameterError, match="tol"):
         solve_uncorrelated(g, tol=-1.0)
-    b = TreeBuilder(n_team=3)
-    r = b.decision(player=0, infoset="a", actions=1)
-    h = b.decision(player=1, infoset="b", actions=1, parent=r, action=0)
-    k = b.decision(player=2, infoset="c", actions=1, parent=h, action=0)
-    m = b.decision(player=3, infoset="d", actions=1, parent=k, action=0)
-    b.leaf(payoff=0, parent=m, action=0)
     with pytest.raises(GameValidationError, match="n_team"):
-        solve_uncorrelated(b.build())
+        solve_uncorrelated(team_of_three())
 
 
 @pytest.mark.slow
@@ -172,3 +182,149 @@ def test_kuhn_three_players_adversary_seat_0() -> None:
     assert res.lower_exact is not None and res.lower_exact <= Fraction(5, 132)
     ev = worst_case(g, list(res.team_strategy), exact=True)  # type: ignore[arg-type]
     assert ev.exact == res.lower_exact
+
+
+# ---------------------------------------------------------------------------- the command line
+def _save(tmp_path, game: TreeGame, name: str = "t.json") -> str:
+    from teamgames.tree.format import save_tree
+
+    save_tree(game, tmp_path / name)
+    return name
+
+
+@pytest.mark.slow
+def test_cli_solve_all_on_a_tree_prints_tme(tmp_path, capsys, monkeypatch) -> None:
+    """Three-player matching pennies: TME = 0 (docs/games.md), TMECor = 1, so TMECor - TME = 1 and
+    no ratio (TME's lower bound is not positive); the text gives the three values first."""
+    import json
+
+    from cli_run import run_main
+
+    monkeypatch.chdir(tmp_path)
+    f = _save(tmp_path, matching_pennies())
+    code, out, _ = run_main(capsys, "solve", f, "--equilibrium", "all", "--tol", "1e-6", "--format", "json")
+    data = json.loads(out)
+    dec = data["decentralized"]
+    assert code == 0 and dec["status"] == "optimal" and dec["lower"] <= 0.0 <= dec["upper"]
+    assert dec["upper"] - dec["lower"] <= 1e-6 and data["correlated"]["exact"] == "1"
+    d = data["versus_decentralized"]["correlated"]
+    assert d["difference"]["lower"] <= 1.0 <= d["difference"]["upper"] and d["ratio"]["lower"] is None
+    code, out, _ = run_main(capsys, "solve", f, "--equilibrium", "all", "--tol", "1e-6")
+    lines = out.splitlines()
+    assert code == 0 and [ln.split(":")[0] for ln in lines[:3]] == [
+        "TMECor (correlated)", "TMECom (communication)", "TME (decentralized)"]
+    assert "TMECor - TME: in [" in out and "TMECor / TME" not in out
+    assert max(map(len, lines)) <= 100
+
+
+@pytest.mark.slow
+def test_cli_tme_moves_with_a_shift_of_the_payoffs(tmp_path, capsys, monkeypatch) -> None:
+    """Adding 10 to every payoff adds 10 to TME and TMECor (each is a max-min of an expectation over a
+    probability distribution of leaves): the difference is unchanged, and with both values positive the
+    ratio is printed and brackets (TMECor + 10) / (TME + 10)."""
+    import json
+
+    from cli_run import run_main
+
+    monkeypatch.chdir(tmp_path)
+    u = np.random.default_rng(20).integers(-3, 4, size=(2, 2, 2, 2))
+    out = {}
+    for shift in (0, 10):
+        f = _save(tmp_path, chance_game(u + shift), f"g{shift}.json")
+        code, text, _ = run_main(capsys, "solve", f, "--equilibrium", "both", "--tol", "1e-4",
+                                 "--format", "json")
+        assert code == 0
+        out[shift] = json.loads(text)
+    a, b = out[0], out[10]
+    for eq in ("correlated", "decentralized"):
+        assert b[eq]["lower"] - 10 <= a[eq]["upper"] + 1e-9 and a[eq]["lower"] <= b[eq]["upper"] - 10 + 1e-9
+    r = b["versus_decentralized"]["correlated"]["ratio"]
+    assert r["lower"] is not None and b["decentralized"]["lower"] > 0
+    cor, tme = b["correlated"], b["decentralized"]
+    assert r["lower"] <= cor["upper"] / tme["lower"] and cor["lower"] / tme["upper"] <= r["upper"] + 1e-12
+    code, text, _ = run_main(capsys, "solve", "g10.json", "--equilibrium", "both", "--tol", "1e-4")
+    assert "TMECor / TME: in [" in text and "TMECor - TME: in [" in text
+
+
+def test_cli_tme_node_limit_and_refusals(tmp_path, capsys, monkeypatch) -> None:
+    import json
+
+    from cli_run import assert_refused, run_main
+
+    monkeypatch.chdir(tmp_path)
+    u = np.random.default_rng(20).integers(-3, 4, size=(2, 2, 2, 2))
+    f = _save(tmp_path, chance_game(u))
+    code, text, _ = run_main(capsys, "solve", f, "--equilibrium", "decentralized", "--max-iter", "1",
+                             "--tol", "1e-9", "--format", "json")
+    dec = json.loads(text)["decentralized"]
+    assert code == 0 and dec["status"] == "node_limit" and dec["iterations"] == 1
+    assert dec["lower"] <= dec["upper"] and dec["parameters"]["max_nodes"] == 1
+    assert_refused(capsys, "solve", f, "--equilibrium", "correlated", "--max-iter", "3",
+                   fragment="--max-iter")
+    assert_refused(capsys, "solve", f, "--equilibrium", "decentralized", "--save-policy", "s.json",
+                   fragment="--save-policy")
+    g3 = _save(tmp_path, team_of_three(), "three.json")
+    assert_refused(capsys, "solve", g3, "--equilibrium", "all", fragment="team of 1 or 2")
+    assert_refused(capsys, "solve", g3, "--equilibrium", "both", fragment="has 3")
+
+
+# ---------------------------------------------------------------------------- cross-checks
+def two_step_game(seed: int):
+    """An acyclic exact game: two members x 2 actions, adversary 2; S0 -> S1 | S2 -> end."""
+    import random
+    from fractions import Fraction
+
+    from teamgames.game import TeamGame
+
+    rng = random.Random(seed)
+    reward = [[[[Fraction(rng.randint(-4, 4), rng.choice((1, 2))) for _ in range(2)] for _ in range(2)]
+               for _ in range(2)] for _ in range(3)]
+    entries = []
+    for a1, a2, b in itertools.product(range(2), repeat=3):
+        entries += [[0, a1, a2, b, 1, Fraction(rng.randint(0, 4), 8)],
+                    [0, a1, a2, b, 2, Fraction(rng.randint(0, 4), 8)]]
+    return TeamGame.from_arrays(reward=reward, transition={"sparse": entries}, discount=1,
+                                initial=[1, 0, 0], states=["S0", "S1", "S2"], name=f"two-step {seed}")
+
+
+# seed 1: TME < TMECor, the branch-and-bound's own bound certifies it; seeds 0, 2: TME = TMECor
+@pytest.mark.parametrize("seed", [1, pytest.param(0, marks=pytest.mark.slow),
+                                  pytest.param(2, marks=pytest.mark.slow)])
+def test_unfolded_stochastic_game_has_tme_equal_to_e_dec(seed: int) -> None:
+    from teamgames.decentralized import solve_decentralized
+    from teamgames.tree.from_stochastic import tree_from_stochastic
+
+    game = two_step_game(seed)
+    dec = solve_decentralized(game, tol=1e-9)
+    tme = solve_uncorrelated(tree_from_stochastic(game), tol=1e-5)
+    assert tme.status == "optimal" and dec.status == "optimal"
+    assert tme.lower <= dec.upper + 1e-12 and dec.lower <= tme.upper + 1e-12
+
+
+@pytest.mark.slow
+def test_kuhn_two_players_team_of_one_is_minus_one_eighteenth() -> None:
+    """Kuhn (1950): the first player's value of two-player Kuhn poker is -1/18."""
+    from fractions import Fraction
+
+    pytest.importorskip("pyspiel")
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    res = solve_uncorrelated(import_openspiel_tree("kuhn_poker", team=[0], adversary=1), tol=1e-9)
+    assert res.status == "optimal" and res.lower - 1e-9 <= -1 / 18 <= res.upper + 1e-12
+    assert res.lower_exact is not None and res.lower_exact <= Fraction(-1, 18)
+
+
+@pytest.mark.slow
+def test_kuhn_three_players_seat_2_tme_equals_tmecor() -> None:
+    """Player 2 the adversary: TME = TMECor = -1/24 (a pure profile in TMECor's support attains it),
+    proven exactly, below TMECom = 0."""
+    from fractions import Fraction
+
+    pytest.importorskip("pyspiel")
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    g = import_openspiel_tree("kuhn_poker(players=3)", team=[0, 1], adversary=2)
+    cor = solve_correlated(g, exact=True)
+    res = solve_uncorrelated(g, exact=True, correlated=cor)
+    com = solve_communication(g, exact=True)
+    assert cor.exact == res.exact == Fraction(-1, 24) and com.exact is not None and com.exact >= cor.exact

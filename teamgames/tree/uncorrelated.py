@@ -27,7 +27,7 @@ against the adversary's best response is the sequence-form LP; then the other wa
 candidates whose float worst case (minus its proven margin) raises the incumbent, as do the pure
 profiles in TMECor's support.  The sequence variable whose products violate their envelopes most
 (``|w - x1(s) x2(t)|`` weighted by the products' ``sum |c_z|``, times its interval's width) is split
-at its relaxed value; interval bounds are propagated through the sequence-form
+at its interval's midpoint; interval bounds are propagated through the sequence-form
 equalities (``x(sigma) = sum_a x(sigma_I a)``).  A team of one has no products: the root LP is the
 zero-sum value, found through the same path.
 
@@ -97,6 +97,8 @@ class _Program:
     g: NDArray[np.float64]
     v_bound: float
     c_error: float
+    top: sp.csr_array  # the dual rows [-M, F^T] of every box's LP (static)
+    A_eq: sp.csr_array  # the plan and RLT rows [G, 0] of every box's LP (static)
 
 
 def _program(game: TreeGame, sf: SequenceForm) -> _Program:
@@ -130,9 +132,12 @@ def _program(game: TreeGame, sf: SequenceForm) -> _Program:
         G = sp.vstack([G, R], format="csr")
         g = np.concatenate([g, np.zeros(R.shape[0])])
     total = float(np.abs(c).sum())
+    nv = F.shape[0]
+    top = sp.hstack([-M, F.T], format="csr")
+    A_eq = sp.hstack([G, sp.csr_array((G.shape[0], nv))], format="csr")
     return _Program(sf=sf, members=members, offsets=offsets, n_x=n_x, pair_a=pa, pair_b=pb,
                     pair_weight=pw, M=M, F=F, f=f, G=G, g=g, v_bound=total + 1.0,
-                    c_error=_gamma(sf.depth + 2) * total)
+                    c_error=_gamma(sf.depth + 2) * total, top=top, A_eq=A_eq)
 
 
 def _rlt_rows(E1: sp.csr_array, E2: sp.csr_array, offsets: tuple[int, ...], n_x: int) -> sp.csr_array:
@@ -194,12 +199,11 @@ def _relax(P: _Program, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> _Re
                            np.stack([-ua, -lb, np.ones(npair)], axis=1).ravel(),
                            np.stack([-la, -ub, np.ones(npair)], axis=1).ravel()])
     order = np.argsort(rows, kind="stable")
-    mc = sp.csr_array((vals[order], (rows[order], cols[order])), shape=(4 * npair, nz))
+    mc = sp.csr_array((vals[order], (rows[order], cols[order])), shape=(4 * npair, nz + nv))
     rhs_mc = np.stack([la * lb, ua * ub, -ua * lb, -la * ub], axis=1).ravel()
-    A_ub = sp.vstack([sp.hstack([-P.M, P.F.T]), sp.hstack([mc, sp.csr_array((4 * npair, nv))])],
-                     format="csr")
+    A_ub = sp.vstack([P.top, mc], format="csr")
     b_ub = np.concatenate([np.zeros(P.M.shape[0]), rhs_mc])
-    A_eq = sp.hstack([P.G, sp.csr_array((P.G.shape[0], nv))], format="csr")
+    A_eq = P.A_eq
     cost = np.concatenate([np.zeros(nz), -P.f])
     # the products' boxes, widened by 2u so that the rounded corner products hold every true product
     zlo = np.concatenate([lo, lo[P.pair_a] * lo[P.pair_b] * (1 - 2 * _U), np.full(nv, -P.v_bound)])
@@ -290,13 +294,13 @@ def _improve(P: _Program, plans: list[NDArray[np.float64]], value: float, *, rou
     return best, best_v
 
 
-def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None
-                    ) -> tuple[float, Fraction | None, TreeSolveResult | None]:
+def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None,
+                    given: TreeSolveResult | None) -> tuple[float, Fraction | None, TreeSolveResult | None]:
     """TMECor's proven upper bound (TME <= TMECor), or +inf when it cannot be had."""
     from .correlated import solve_correlated
 
     try:
-        res = solve_correlated(game, tol=tol, time_limit=time_limit)
+        res = given if given is not None else solve_correlated(game, tol=tol, time_limit=time_limit)
     except NotCertifiedError:
         return float("inf"), None, None
     if not res.info.get("upper_proven", True):
@@ -339,12 +343,13 @@ def _offer(P: _Program, S: _Search, plans: list[NDArray[np.float64]], *, rounds:
 def _branch(P: _Program, rel: _Relaxed, lo: NDArray[np.float64], hi: NDArray[np.float64]
             ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
     """Two boxes splitting the sequence variable with the most weighted envelope violation (summed
-    over its products, times its interval's width) at its relaxed value."""
+    over its products, times its interval's width) at its interval's midpoint."""
     score = (np.bincount(P.pair_a, weights=rel.violation, minlength=P.n_x)
              + np.bincount(P.pair_b, weights=rel.violation, minlength=P.n_x)) * (hi - lo)
     j = int(np.argmax(score))
-    width = hi[j] - lo[j]
-    cut = float(np.clip(rel.x[j], lo[j] + 0.1 * width, hi[j] - 0.1 * width))
+    # the midpoint, not the relaxed value: on 3-player Kuhn poker (player 1 the adversary) it closed
+    # the gap four times faster per node (0.0005 after 160 boxes, against 0.0023 at the relaxed value)
+    cut = 0.5 * float(lo[j] + hi[j])
     lo1, hi1, lo2, hi2 = lo.copy(), hi.copy(), lo.copy(), hi.copy()
     hi1[j], lo2[j] = cut, cut
     return [(lo1, hi1), (lo2, hi2)]
@@ -419,7 +424,8 @@ def _final(game: TreeGame, P: _Program, plans: list[NDArray[np.float64]], *, pro
 
 def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
                        max_nodes: int = MAX_NODES, time_limit: float | None = None,
-                       exact: bool = False) -> TreeSolveResult:
+                       exact: bool = False, correlated: TreeSolveResult | None = None
+                       ) -> TreeSolveResult:
     """TME: the value of a team whose members play independent behavioral strategies, certified.
 
     Parameters
@@ -436,6 +442,9 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
         Try harder to prove the value in exact rationals (more roundings of the profile; the game
         must have exact data).  The value is proven when the exact lower bound meets TMECor's exact
         upper bound (``TME = TMECor``).
+    correlated
+        A TMECor result of the same game already at hand (:func:`~teamgames.tree.correlated.
+        solve_correlated`), used for the cap and the candidate profiles instead of solving it again.
 
     Returns
     -------
@@ -469,24 +478,30 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     sf = sequence_form(game)
     P = _program(game, sf)
     eps = tol + rtol * game.payoff_range
-    cap, cap_q, cor = _correlated_cap(game, tol, time_limit)
+    if correlated is not None and correlated.equilibrium != "correlated":
+        raise GameValidationError("correlated: must be a TMECor result (equilibrium 'correlated'), "
+                                  f"not {correlated.equilibrium!r}")
+    cap, cap_q, cor = _correlated_cap(game, tol, time_limit, correlated)
     S = _Search(best=[np.ones(sf.n_sequences[m]) for m in P.members], best_v=-np.inf)
     S.best = _plans(P, np.ones(P.n_x))
     S.best_v = _value(P, S.best)
     for cand in _profile_candidates(P, cor):
-        _offer(P, S, cand, rounds=0)
-    status = Status.OPTIMAL
-    if cap - S.best_v > eps:
+        _offer(P, S, cand, rounds=3)
+    status, searched = Status.OPTIMAL, cap - S.best_v > eps
+    if searched:
         status = _search(P, S, eps=eps, cap=cap, max_nodes=max_nodes, time_limit=time_limit, t0=t0)
     lo, lo_q, profile = _final(game, P, S.best, prove=exact)
-    bb_up = max(S.closed_up, S.open_up, lo)
+    # the boxes' bounds cover the whole product of plan polytopes only when the search ran
+    bb_up = max(S.closed_up, S.open_up, lo) if searched else float("inf")
     up = min(bb_up, cap)
     upper_from = "correlated" if cap <= bb_up else "branch-and-bound"
     up_q = cap_q if upper_from == "correlated" else None
     if lo > up + max(1e-9, 1e-9 * abs(up)):
         raise NotCertifiedError(f"uncorrelated: lower {lo!r} above upper {up!r} (a bug in the certificate)")
     up = max(up, lo)
-    proven = lo_q if lo_q is not None and lo_q == up_q else None
+    # TME <= TMECor <= cap_q: an exact lower bound equal to it proves the value, whichever float
+    # upper bound is the tighter
+    proven = lo_q if lo_q is not None and lo_q == cap_q else None
     if up - lo > eps and proven is None and status == Status.OPTIMAL:
         status = Status.NODE_LIMIT  # the exact rounding lost what the floats had (kept honest)
     y = cor.adversary_plan if cor is not None else np.zeros(sf.n_sequences[game.adversary])
