@@ -38,20 +38,25 @@ STAGE = "teamgames/decentralized/stage.py"
 TMSTAGE = "teamgames/decentralized/two_member/stage.py"
 
 _P = "tests/test_local_bound_press.py::"
-T_LOCAL = (_P + "test_kappa_case_regression", _P + "test_multi_member_bound_at_the_centre_is_at_least_f",
+_R = "tests/test_local_bound_premises.py::"
+T_LOCAL = (_R + "test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
+           _P + "test_kappa_case_regression", _P + "test_multi_member_bound_at_the_centre_is_at_least_f",
            _P + "test_multi_member_bound_at_the_agreement_optimum_is_at_least_its_value",
            _P + "test_multi_member_face_stage_with_a_large_charge",
            "tests/test_local_bound.py::test_at_single_points_the_bound_dominates_the_polynomial_it_bounds",
            "tests/test_local_bound.py::test_the_bound_closes_a_window_around_the_agreement_optimum",
            _P + "test_multi_member_bound_dominates_f_at_its_local_maxima")
-T_TWO = (_P + "test_tm_case1_regression", _P + "test_two_member_bound_at_the_centre_is_at_least_f",
+T_TWO = (_R + "test_two_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
+         _R + "test_two_member_face_bound_off_the_face_is_at_least_the_closed_form",
+         _R + "test_two_member_bound_at_the_centre_of_a_weakly_coupled_stage_is_at_least_f",
+         _P + "test_tm_case1_regression", _P + "test_two_member_bound_at_the_centre_is_at_least_f",
          "tests/test_two_member_local.py::test_local_bound_is_tight_at_an_interior_optimum",
          "tests/test_two_member_local.py::test_agreement_harmonic_closed_form",
          "tests/test_two_member_local.py::test_local_bound_is_above_the_lp_value_everywhere_on_the_region",
          _P + "test_two_member_bound_dominates_f_at_its_local_maxima")
 T_RELAX = ("tests/test_relaxation_bounds.py",)
-T_ROUND = ("tests/test_rounding.py",)
-T_SCALE = ("tests/test_relaxation_bounds.py",)
+T_ROUND = ("tests/test_rounding_margins.py", "tests/test_rounding.py")
+T_SCALE = ("tests/test_rounding_margins.py", "tests/test_relaxation_bounds.py")
 
 
 @dataclass(frozen=True)

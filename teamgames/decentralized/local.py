@@ -123,6 +123,9 @@ class MultiLocalBound:
         (``|e| <= sqrt 2 sum_{a in Z} |delta_a|``) is charged linearly (see :meth:`bound`).
     face_dim
         The dimension of the face's tangent space (0: the centre is a pure profile).
+    split
+        The share ``theta`` of the gain's quadratic term spent on the cross terms: ``C_2`` is
+        ``H_0 + (1 - theta) sym(L^T J^T)`` with ``J`` the tied gradients at the centre.
     """
 
     centre: NDArray[np.float64]
@@ -140,6 +143,7 @@ class MultiLocalBound:
     lam_sum: float
     off_support: NDArray[np.bool_]
     face_dim: int
+    split: float = 0.5
 
     def bound(self, lows: Sequence[NDArray[np.float64]], ups: Sequence[NDArray[np.float64]]) -> float:
         """A sound upper bound on ``f`` over the box ``lows <= x <= ups`` (within the simplices);
@@ -356,7 +360,8 @@ def multi_local_bound(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]
                   for k, kap in enumerate(forms.coefficients(c, theta)))
     return MultiLocalBound(centre=centre, offsets=offsets, lam=lam, L=L, c0=c0 + 4 * K * EPS, c1=c1,
                            mu=mu, kappa=kappa, margin=margin, normal=normal, c2norm=c2norm,
-                           lsum=lsum, lam_sum=lam_sum, off_support=~support, face_dim=int(Uf.shape[1]))
+                           lsum=lsum, lam_sum=lam_sum, off_support=~support, face_dim=int(Uf.shape[1]),
+                           split=theta)
 
 
 def _block_basis(dims: tuple[int, ...], offsets: tuple[int, ...]) -> NDArray[np.float64]:
