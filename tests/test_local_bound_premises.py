@@ -102,7 +102,7 @@ def test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2(dims, B, fac
         built += 1
         C = _multi_c2(Q, xs, lb)
         support = ~lb.off_support
-        blocks = [np.flatnonzero(support[o:p]) + o for o, p in zip(lb.offsets, lb.offsets[1:])]
+        blocks = [np.flatnonzero(support[o:p]) + o for o, p in zip(lb.offsets[:-1], lb.offsets[1:], strict=True)]
         blocks = [b for b in blocks if b.size > 1]
         # the float eigenvector of C_2 restricted to the face's tangent space
         Uf = np.zeros((lb.centre.size, sum(b.size - 1 for b in blocks)))

@@ -65,3 +65,51 @@ def test_the_sixty_state_game_is_certified_without_node_limits() -> None:
     assert res.info["stage_tol_split"]["raised_to_floor"] > 0
     cor = tg.solve_correlated(game)
     assert res.lower <= cor.upper + 1e-9                  # E_dec <= E_cor
+
+
+def _offset_agreement(offset: float, gamma: float) -> tg.TeamGame:
+    """One state that repeats: agreement of two members with two actions (1 when both play the
+    adversary's action) on top of ``offset``.  Its value per step is ``offset + 1/4`` (uniform play
+    against uniform play), so the game's is ``(offset + 1/4) / (1 - gamma)``."""
+    r = np.full((1, 2, 2, 2), offset)
+    for a in range(2):
+        r[0, a, a, a] += 1.0
+    return tg.TeamGame.from_arrays(reward=r, transition=np.ones((1, 2, 2, 2, 1)), discount=gamma)
+
+
+def test_discounted_stages_are_not_asked_below_their_floor() -> None:
+    # Q_V is about 2e6 with a range of 1: its floor (about 1.4e-8) is above the stage target
+    # 0.5 * 1e-8 * (1 - gamma) = 2.5e-9, so the certified sweeps ask each stage for its floor
+    from fractions import Fraction
+
+    gamma = 0.5
+    res = tg.solve_decentralized(_offset_agreement(1e6, gamma), tol=1e-8, max_iter=3)
+    split = res.info["stage_tol_split"]
+    floor = rounding_floor(np.full((2, 2, 2), 2e6) + np.eye(2)[:, :, None] * np.eye(2)[None])
+    assert split["even"] == pytest.approx(2.5e-9)
+    assert split["raised_to_floor"] >= 1 and split["smallest"] >= 0.99 * floor > split["even"]
+    value = (Fraction(1e6) + Fraction(1, 4)) / (1 - Fraction(gamma))
+    assert Fraction(res.lower) <= value <= Fraction(res.upper)
+    assert res.info["node_limited"] == 0
+
+
+def _three_members() -> tg.TeamGame:
+    return tg.random_game(2, [2, 2, 2], 2, rng=1, gamma=0.5)
+
+
+def test_a_discounted_solve_says_when_its_stages_reached_the_node_limit() -> None:
+    res = tg.solve_decentralized(_three_members(), tol=1e-9, max_nodes=1, max_iter=2)
+    assert res.status == "node_limit"
+    assert res.info["node_limited"] >= 1 and res.info["stage_status"]["node_limit"] >= 1
+    cor = tg.solve_correlated(_three_members())
+    assert res.lower <= cor.upper + 1e-12                 # E_dec <= E_cor
+
+
+@pytest.mark.slow
+def test_a_node_limited_discounted_interval_meets_the_fully_solved_one() -> None:
+    game = _three_members()
+    res = tg.solve_decentralized(game, tol=1e-9, max_nodes=1, max_iter=2)
+    full = tg.solve_decentralized(game, tol=1e-9)
+    assert full.status == "optimal" and full.info["node_limited"] == 0
+    # two certified intervals of the same value, one far wider: they must intersect
+    assert res.lower <= full.upper and full.lower <= res.upper

@@ -27,6 +27,7 @@ from .improve import adversary_mixes, batch_improvable
 from .lp import EPS
 from .parallel import ImproveBlockJob, ImproveJob, StagePool, improve_block_jobs, improve_stage_jobs
 from .primal import ExactStrategies
+from .stage_tolerance import floored_tolerances
 from .store import OutOfTime, StageCache
 
 __all__ = ["Evaluated", "SweepState", "PolicyIteration"]
@@ -107,6 +108,12 @@ class SweepState:
     stage_status: dict[str, int] = field(default_factory=dict)
     trace: list[dict[str, Any]] = field(default_factory=list)
     upper_by: str = "none"  # the bound of the last certified sweep: contraction or super-solution
+    # the certified stages raised to their rounding floor (.stage_tolerance), the range of the
+    # tolerances they were asked for, and those that reached the node limit (all, and the last sweep's)
+    raised_to_floor: int = 0
+    tol_range: tuple[float, float] = (math.inf, 0.0)
+    node_limited: int = 0
+    last_node_limited: int = 0
 
 
 class PolicyIteration:
@@ -171,12 +178,20 @@ class PolicyIteration:
         incs = [[m[s] for m in margs] for s in range(game.n_states)]
         ex = run.current.policy.exact_marginals
         current = None if ex is None else [tuple(tuple(m[s]) for m in ex) for s in range(game.n_states)]
+        # no stage is asked for a gap below the rounding of its payoffs; the gaps reached are in U,
+        # from which the contraction bound is formed, so a raised stage only widens the interval
+        tols, raised = floored_tolerances(run.stage_tol, Q, game.team_actions)
+        run.raised_to_floor += raised
+        run.tol_range = (min(run.tol_range[0], float(tols.min())), max(run.tol_range[1], float(tols.max())))
         solved = self.cache.solve_all(list(Q), tol=run.stage_tol, incumbents=incs,
                                       deadline=self.deadline, repeat_tol=repeat_tol,
-                                      max_nodes=self.max_nodes, current=current)
+                                      max_nodes=self.max_nodes, current=current, floors=list(tols))
+        run.last_node_limited = 0
         for s, out in enumerate(solved):
             run.stage_status[str(out.status)] = run.stage_status.get(str(out.status), 0) + 1
+            run.last_node_limited += out.status == Status.NODE_LIMIT
             U[s] = out.upper + qerr[s]
+        run.node_limited += run.last_node_limited
         return [out.strategies for out in solved]
 
     def _improved_batch(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]

@@ -54,7 +54,7 @@ from ..options import (
     check_optional_flag,
     refuse_inapplicable,
 )
-from ..results import ProofStatus, SolveResult
+from ..results import ProofStatus, SolveResult, Status
 from .acyclic import DecentralizedOptions, solve_decentralized_acyclic
 from .iteration import PolicyIteration
 from .lp import EPS
@@ -133,7 +133,9 @@ def solve_decentralized(
         exhausted, with the certified interval reached).
     max_nodes
         Branch-and-bound nodes per stage solve (default :data:`.stage.DEFAULT_MAX_NODES`, None for
-        none); a stage that reaches it is counted under ``"node_limit"`` in ``info["stage_status"]``.
+        none); stages that reach it are counted in ``info["node_limited"]``, and the status is
+        ``"node_limit"`` if the last certified sweep had some and the gap is not met.  No stage is
+        asked below the rounding of its payoffs (``info["stage_tol_split"]``, :mod:`.stage_tolerance`).
     accelerate
         Form the stages at safeguarded Newton points (the value of the pair of stage strategies;
         default True): the plain iteration converges only linearly when stage equilibria are mixed.
@@ -246,8 +248,13 @@ def _assemble(game: TeamGame, opts: DecentralizedOptions, pi: PolicyIteration, c
         "stage_status": run.stage_status, "sweeps": {"improve": run.improve_sweeps,
                                                      "certify": run.certify_sweeps},
         "tol_abs": opts.width, "newton_rejected": run.newton_rejected, "trace": run.trace,
-        "upper_bound": run.upper_by,
+        "upper_bound": run.upper_by, "node_limited": run.node_limited,
+        "stage_tol_split": {"even": pi.stage_target, "smallest": min(run.tol_range[0], run.tol_range[1]),
+                            "largest": run.tol_range[1], "raised_to_floor": run.raised_to_floor},
         "workers": {"backend": pool.backend, "dispatched": pool.dispatched}}
+    status = run.status
+    if status == Status.ITERATION_LIMIT and run.last_node_limited:
+        status = Status.NODE_LIMIT
     proven = opts.exact and best.exact is not None and Fraction(max(up, lo)) == best.exact
     proof = (ProofStatus.PROVEN if proven else
              ProofStatus.NOT_PROVEN if opts.exact else ProofStatus.NOT_ATTEMPTED)
@@ -256,7 +263,7 @@ def _assemble(game: TeamGame, opts: DecentralizedOptions, pi: PolicyIteration, c
     return SolveResult(
         equilibrium="decentralized", value=lo, lower=lo, upper=max(up, lo),
         values=best.lower, values_lower=best.lower, values_upper=values_upper,
-        team_policy=best.policy, adversary_policy=None, status=run.status,
+        team_policy=best.policy, adversary_policy=None, status=status,
         iterations=run.iterations, seconds=time.perf_counter() - t0,
         method="policy-iteration/branch-and-bound", backend="highs", parameters=opts.parameters(),
         exact=best.exact if proven else None, exact_values=best.exact_values if proven else None,

@@ -15,6 +15,12 @@ all (the other half covers the bounds' propagation): :class:`ToleranceSplit` giv
 what is left divided by the levels left, or the largest floor of its stages where that is more, so
 the levels after it get less.  The game's status is decided by the gaps reached, as before; the
 split only says how far each stage is pushed.
+
+A certified sweep of the discounted solver solves all its stages at once, at one tolerance: there
+:func:`floored_tolerances` raises each stage's to its own floor.  Nothing is spent there: the stage
+upper bounds reached (whatever their gaps) are what the contraction bound
+``U + gamma (U - V)^+ / (1 - gamma)`` is formed from, so a raised stage widens the interval it
+certifies and never makes it unsound.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ from numpy.typing import NDArray
 
 from .lp import EPS
 
-__all__ = ["rounding_floor", "ToleranceSplit"]
+__all__ = ["rounding_floor", "rounding_floors", "floored_tolerances", "ToleranceSplit"]
 
 
 def rounding_floor(Qt: NDArray[np.float64]) -> float:
@@ -39,16 +45,33 @@ def rounding_floor(Qt: NDArray[np.float64]) -> float:
     >>> 1e-10 < rounding_floor(np.random.default_rng(0).uniform(0, 1000, (2, 2, 4))) < 1e-8
     True
     """
-    dims = Qt.shape[:-1]
-    T, B, N = len(dims), int(Qt.shape[-1]), int(sum(dims))
-    J = math.prod(int(d) for d in dims)
-    alpha = float(Qt.max()) - float(Qt.min())
-    if not alpha > 0:
-        return 0.0
-    K = J * B + B + N
+    return float(rounding_floors(Qt.reshape(1, -1, Qt.shape[-1]), tuple(int(d) for d in Qt.shape[:-1]))[0])
+
+
+def rounding_floors(Q: NDArray[np.float64], dims: tuple[int, ...]) -> NDArray[np.float64]:
+    """:func:`rounding_floor` of every stage of ``Q`` (shape ``(S, J, B)``, members ``dims``)."""
+    T, B, N = len(dims), int(Q.shape[-1]), int(sum(dims))
+    K = math.prod(dims) * B + B + N
+    flat = Q.reshape(Q.shape[0], -1)
+    lo, hi = flat.min(axis=1), flat.max(axis=1)
+    alpha = hi - lo
     local = 8 * K * EPS * (1 + 2 * T + 2 * T * N) * alpha
-    scale = 8 * EPS * (float(np.abs(Qt).max()) + alpha + abs(float(Qt.min())))
-    return 2.0 * (local + scale)
+    scale = 8 * EPS * (np.abs(flat).max(axis=1) + alpha + np.abs(lo))
+    return np.where(alpha > 0, 2.0 * (local + scale), 0.0)
+
+
+def floored_tolerances(tol: float, Q: NDArray[np.float64], dims: tuple[int, ...]
+                       ) -> tuple[NDArray[np.float64], int]:
+    """Each stage's tolerance in a batch asked for ``tol``: ``max(tol, floor)``, and how many were
+    raised to their floor.
+
+    >>> Q = np.stack([np.zeros((4, 3)), np.full((4, 3), 1e6) + np.eye(4, 3)])
+    >>> tols, raised = floored_tolerances(1e-12, Q, (2, 2))
+    >>> float(tols[0]), bool(tols[1] > 1e-9), raised
+    (1e-12, True, 1)
+    """
+    floors = rounding_floors(Q, dims)
+    return np.maximum(float(tol), floors), int((floors > tol).sum())
 
 
 class ToleranceSplit:

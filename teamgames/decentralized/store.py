@@ -183,7 +183,8 @@ class StageCache:
     def solve_all(self, Qs: Sequence[NDArray[np.float64]], *, tol: float,
                   incumbents: Sequence[Sequence[NDArray[np.float64]]], deadline: float,
                   repeat_tol: float, max_nodes: int | None = None,
-                  current: Sequence[ExactStrategies] | None = None) -> list[StageOutcome]:
+                  current: Sequence[ExactStrategies] | None = None,
+                  floors: Sequence[float] | None = None) -> list[StageOutcome]:
         """The certified stages ``Qs`` (each of shape ``(J, B)``) to absolute tolerance ``tol``.
 
         Stages are solved at the normalized tolerance ``min(tol / alpha, repeat_tol)``, where
@@ -192,11 +193,13 @@ class StageCache:
         normalized payoffs are solved once, at the tightest tolerance any of them needs, warm
         started at the first one's incumbent.  With ``current`` (exact strategies per stage), a
         stage whose moved certificate already meets its tolerance with those strategies is not
-        solved (module docstring).  Raises :class:`OutOfTime` when solves are needed after the
-        deadline.
+        solved (module docstring).  With ``floors`` (payoff units, per stage) no stage is asked for
+        a gap below its floor (:func:`.stage_tolerance.floored_tolerances`).  Raises
+        :class:`OutOfTime` when solves are needed after the deadline.
         """
         self.batches += 1
-        stages = [self._normalize(Q, tol, repeat_tol) for Q in Qs]
+        fl = [0.0] * len(Qs) if floors is None else [float(f) for f in floors]
+        stages = [self._normalize(Q, tol, repeat_tol, f) for Q, f in zip(Qs, fl, strict=True)]
         values = (None if current is None else  # the current strategies' float values, once
                   [_payoff_float(st.Qt, current[s]) if st.key is not None else math.nan
                    for s, st in enumerate(stages)])
@@ -291,7 +294,8 @@ class StageCache:
         self.moved += len(out)
         return out
 
-    def _normalize(self, Q: NDArray[np.float64], tol: float, repeat_tol: float) -> _Normalized:
+    def _normalize(self, Q: NDArray[np.float64], tol: float, repeat_tol: float, floor: float = 0.0
+                   ) -> _Normalized:
         Qt = Q.reshape(*self.dims, Q.shape[-1])
         beta = float(Q.min())
         alpha = float(Q.max()) - beta
@@ -301,7 +305,7 @@ class StageCache:
         Qn = np.round((Q - beta) / alpha, 10)
         err = float(np.abs(Q - (alpha * Qn + beta)).max()) + 8 * EPS * (scale + alpha)
         return _Normalized(Qt, alpha, beta, err, Qn, (self.dims, Qn.tobytes()),
-                           max(min(tol / alpha, repeat_tol), 1e-11))
+                           max(min(tol / alpha, repeat_tol), floor / alpha, 1e-11))
 
     def _outcome(self, st: _Normalized, answer: tuple[float, ExactStrategies, Status] | None) -> StageOutcome:
         """Map a normalized certificate back onto the stage (a constant stage needs none)."""
