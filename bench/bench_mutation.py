@@ -4,7 +4,9 @@ Each mutant is an explicit source patch (one exact string replaced) of one modul
 bounds, the relaxations' bounds, the rounding margins of ``teamgames/rounding.py`` and the stage
 normalization.  A mutant is *weakening* when it moves an upper bound down (or a lower bound up):
 the certificate could then miss the value, so some test must fail on it; it is *loosening* when
-it only moves an upper bound up (sound, merely weaker): listed, not required to be caught.
+it only moves an upper bound up (sound, merely weaker), and *sound* when it moves a bound the
+weakening way by less than what the derivation leaves spare (its ``reason`` says why): both are
+listed, not required to be caught.
 
 Every mutant is applied to a copy of the package in a temporary directory and its targeted
 tests (slow ones included) run there (``pytest -x``, ``PYTHONPATH`` at the copy) under a per-mutant time cap; the
@@ -65,8 +67,9 @@ class Mutant:
     path: str
     old: str
     new: str
-    kind: str          # "weakening" or "loosening"
+    kind: str          # "weakening", "loosening" or "sound"
     tests: tuple[str, ...]
+    reason: str = ""   # why a "sound" mutant cannot move a certificate past the value
 
 
 M = Mutant
@@ -94,7 +97,9 @@ MUTANTS = [
       "weakening", T_LOCAL),
     # ---- two-member local bound
     M("two c0 - 1e-9", TWO, "    c0 = ell0 @ lam_c\n", "    c0 = ell0 @ lam_c - 1e-9\n", "weakening", T_TWO),
-    M("two c0 - 1e-12", TWO, "    c0 = ell0 @ lam_c\n", "    c0 = ell0 @ lam_c - 1e-12\n", "weakening", T_TWO),
+    M("two c0 - 1e-12", TWO, "    c0 = ell0 @ lam_c\n", "    c0 = ell0 @ lam_c - 1e-12\n", "sound", T_TWO,
+      "the margin 256 (2 m1 + B + 4) eps scale exceeds the coefficient rounding 13 gamma_{2 m1 + B} "
+      "scale by more than 1e-12 on every stage (m1 >= 2, scale >= 2)"),
     M("two margins 0", TWO, "    margin = 256 * (2 * m1 + B + 4)", "    margin = 0 * (2 * m1 + B + 4)",
       "weakening", T_TWO),
     M("two mu - 1e-9", TWO, "mu[a] = top + 64 * m1 * EPS * c2norm", "mu[a] = top + 64 * m1 * EPS * c2norm - 1e-9",
@@ -119,7 +124,9 @@ MUTANTS = [
     M("contraction margin 0", ROUND, "return 8 * UNIT_ROUNDOFF * (np.abs(stage_bound) + tail)",
       "return 0 * UNIT_ROUNDOFF * (np.abs(stage_bound) + tail)", "weakening", T_ROUND),
     M("bellman subtraction 0", ROUND, "subtraction = 2 * UNIT_ROUNDOFF * float(absV.max())",
-      "subtraction = 0.0", "weakening", T_ROUND),
+      "subtraction = 0.0", "sound", T_ROUND,
+      "redundant: fl(Q - V) = (Q - V)(1 + d), |d| <= u, so the factor 1 + 2u every caller applies to "
+      "the float residual already covers the subtraction"),
     # ---- stage normalization
     M("scale residual dropped", STAGE, "return up + self.residual + 8 * EPS *", "return up + 0 * EPS *",
       "weakening", T_SCALE),
@@ -181,16 +188,17 @@ def main() -> None:
             status, sec, why = _run(work, m.tests, args.cap)
             caught = status == "failed"
             rows.append({"id": m.id, "module": m.path, "kind": m.kind, "caught": caught, "status": status,
-                         "seconds": round(sec, 1), "by": why if caught else ""})
+                         "seconds": round(sec, 1), "by": why if caught else "", "reason": m.reason})
             print(f"{m.id:34s} {m.kind:10s} {'caught' if caught else status:8s} {sec:6.1f}s  {why if caught else ''}",
                   flush=True)
     weak = [r for r in rows if r["kind"] == "weakening"]
     summary = {"weakening": len(weak), "weakening_caught": sum(r["caught"] for r in weak),
-               "loosening": len(rows) - len(weak), "load_1min": os.getloadavg()[0]}
+               "loosening": sum(r["kind"] == "loosening" for r in rows),
+               "sound": sum(r["kind"] == "sound" for r in rows), "load_1min": os.getloadavg()[0]}
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     Path(args.output).write_text(json.dumps({"mutants": rows, "summary": summary}, indent=1) + "\n")
     print(f"weakening mutants caught: {summary['weakening_caught']} / {summary['weakening']}; "
-          f"loosening (not required): {summary['loosening']}")
+          f"loosening, sound (not required): {summary['loosening']}, {summary['sound']}")
     if summary["weakening_caught"] < summary["weakening"]:
         raise SystemExit(1)
 
