@@ -455,6 +455,26 @@ def test_relaxed_upper_bounds_every_profile_against_any_adversary_plan():
         assert relaxed_upper(sf, c) >= best.upper - 1e-12
 
 
+def test_milp_oracle_stopped_with_a_gap_bounds_by_its_dual_bound_not_its_incumbent():
+    # HiGHS told to stop at a 90% relative gap returns an incumbent below the true maximum
+    # (enumeration, a second exact method); the oracle's upper bound must still be above it
+    from teamgames.tree.best_response import leaf_weights
+    from teamgames.tree.strategy import realization_plan
+    from teamgames.tree.team_oracle import TeamBestResponse
+
+    g = signal_game(2, signals=3, movers=(0, 2, 1))
+    sf = sequence_form(g)
+    adv = g.adversary
+    rng = np.random.default_rng(0)
+    probs = {int(i): rng.dirichlet(np.ones(int(sf.infoset_actions[i]))) for i in sf.infosets_of(adv)}
+    c = leaf_weights(sf, {adv: realization_plan(sf, adv, probs)})
+    best = TeamBestResponse(sf, method="enumerate")(c)
+    gappy = TeamBestResponse(sf, method="milp")(c, rel_gap=0.9)
+    assert gappy.value < best.value - 0.05         # the case: HiGHS stopped with a gap
+    assert gappy.upper >= best.value               # the incumbent's value would not bound it
+    assert not gappy.proven
+
+
 def test_communication_strategy_re_evaluated_gives_its_lower_bound_and_json_keys():
     g = signal_game(6)
     com = solve_communication(g, exact=True)

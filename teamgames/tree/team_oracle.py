@@ -18,8 +18,10 @@ It is NP-hard in general (von Stengel and Forges 2008; Celli and Gatti 2018).  T
 * **MILP** -- binary sequence variables per member (``E_i r_i = e_i``), one variable per group of
   leaves with the same team sequences, linearized as ``w <= r_i`` (``c > 0``) or
   ``w >= sum_i r_i - (T - 1)`` (``c < 0``) (Farina, Celli, Gatti and Sandholm 2018, section 4), solved by
-  HiGHS; its upper bound is HiGHS's dual bound plus ``mip_feasibility_tolerance`` times
-  ``sum |c|`` (a margin for the integrality and feasibility slack HiGHS accepts; not a proof).
+  HiGHS; its upper bound is HiGHS's dual bound -- never the incumbent's value, which is below the
+  maximum when HiGHS stops with a gap (a time limit, a relative gap) -- plus
+  ``mip_feasibility_tolerance`` times ``sum |c|`` (a margin for the integrality and feasibility
+  slack HiGHS accepts; not a proof), and no bound at all when HiGHS reports none.
 """
 
 from __future__ import annotations
@@ -177,15 +179,16 @@ class TeamBestResponse:
         return out
 
     def __call__(self, c: NDArray[np.float64], c_exact: Sequence[Fraction] | None = None, *,
-                 time_limit: float | None = None) -> OracleResult:
+                 time_limit: float | None = None, rel_gap: float = 0.0) -> OracleResult:
         """The best profile against ``c`` (exact upper bound when ``c_exact`` is given).
 
-        ``time_limit`` (seconds) bounds the MILP; cut short, its incumbent and dual bound are returned.
+        ``time_limit`` (seconds) bounds the MILP, and ``rel_gap`` lets it stop at that relative gap;
+        cut short, its incumbent and its dual bound (never the incumbent's value) are returned.
         """
         if self.use_alternating:
             return _alternating(self.sf, c)
         if self.use_milp:
-            return _milp(self.sf, c, time_limit=time_limit)
+            return _milp(self.sf, c, time_limit=time_limit, rel_gap=rel_gap)
         sf, last, K = self.sf, self.last, self.K
         L, n_b = sf.leaves.size, sf.n_sequences[last]
         C = sp.csr_array((c, (sf.leaf_seq[last], np.arange(L))), shape=(n_b, L))  # C[s, z] = c(z) [sigma(z) = s]
@@ -255,7 +258,13 @@ def _exact_max(sf: SequenceForm, c_exact: Sequence[Fraction], reach: list[NDArra
     return Fraction(best_v, den), best
 
 
-def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None = None) -> OracleResult:
+def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None = None,
+          rel_gap: float = 0.0, node_limit: int | None = None) -> OracleResult:
+    """The MILP oracle (see the module); its ``upper`` is HiGHS's dual bound, never its incumbent.
+
+    ``rel_gap`` (HiGHS's ``mip_rel_gap``) and ``node_limit`` (``mip_max_nodes``) let HiGHS stop
+    early with a gap: the incumbent still enters the master as a column, and the bound stays valid.
+    """
     import warnings
 
     from scipy.optimize import Bounds, LinearConstraint, milp
@@ -304,8 +313,10 @@ def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None 
                      shape=(r, n_r + n_w))
     obj = np.concatenate([np.zeros(n_r), -coef])
     integrality = np.concatenate([np.ones(n_r), np.zeros(n_w)])
-    options: dict[str, object] = {"mip_rel_gap": 0.0, "mip_feasibility_tolerance": _MIP_FEAS_TOL,
+    options: dict[str, object] = {"mip_rel_gap": rel_gap, "mip_feasibility_tolerance": _MIP_FEAS_TOL,
                                   "presolve": True}
+    if node_limit is not None:
+        options["mip_max_nodes"] = int(node_limit)
     if time_limit is not None:
         options["time_limit"] = max(1.0, float(time_limit))
     with warnings.catch_warnings():  # scipy passes HiGHS's own option names on, with a warning
@@ -321,11 +332,14 @@ def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None 
         for s in sf.infosets_of(i).tolist():
             s0, m = int(sf.infoset_seq_start[s]), int(sf.infoset_actions[s])
             actions[s] = int(np.argmax(xi[s0:s0 + m]))
+    # the bound is HiGHS's dual bound (an incumbent stopped with a gap is below the maximum); none
+    # reported: no bound at all (the caller caps it by a relaxation)
     dual = getattr(res, "mip_dual_bound", None)
-    bound = -float(dual) if dual is not None and np.isfinite(dual) else -float(res.fun)
-    upper = bound + _MIP_FEAS_TOL * float(np.abs(coef).sum()) * (T + 1) + float_margin(sf, c)
+    upper = np.inf
+    if dual is not None and np.isfinite(dual):
+        upper = -float(dual) + _MIP_FEAS_TOL * float(np.abs(coef).sum()) * (T + 1) + float_margin(sf, c)
     return OracleResult(actions=actions, value=-float(res.fun), upper=upper, upper_exact=None,
-                        proven=False, method="milp" if res.status == 0 else "milp (time limit)")
+                        proven=False, method="milp" if res.status == 0 else "milp (stopped with a gap)")
 
 
 def _alternating(sf: SequenceForm, c: NDArray[np.float64], *, max_rounds: int = 100) -> OracleResult:
