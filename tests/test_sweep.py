@@ -579,3 +579,90 @@ def test_a_foreign_file_where_the_timings_go_is_never_touched(tmp_path):
     with pytest.raises(FormatError, match="not a sweep's timings file"):
         run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task)
     assert notes.read_bytes() == b"my notes\n" and not out.exists()
+
+
+# ------------------------------------------------------------------------------------- tree games
+def _half_street_tree():
+    """Half-street poker (tests/test_tree_solvers.py): a team of one, value 1/3 on paper."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_tree_solvers import half_street_poker
+
+    return half_street_poker()
+
+
+def _half_street_task(tmp_path):
+    from teamgames.tree.format import save_tree
+
+    save_tree(_half_street_tree(), tmp_path / "hs.json")
+    cfg = tmp_path / "s.toml"
+    cfg.write_text('[[game]]\nfile = "hs.json"\nsolvers = ["correlated", "communication", "decentralized"]\n')
+    (task,) = load_sweep_config(cfg).tasks
+    assert task.kind == "tree" and task.task_id == "tree:hs.json"
+    return task
+
+
+def _check_half_street_row(row):
+    # half-street poker: a team of one, so TMECor = TMECom = TME = the zero-sum value 1/3
+    for pre in ("cor", "com", "dec"):
+        assert row[f"{pre}_status"] == "optimal"
+        assert row[f"{pre}_lower"] - 1e-9 <= 1 / 3 <= row[f"{pre}_upper"] + 1e-9
+        assert row[f"{pre}_upper"] - row[f"{pre}_lower"] <= 1e-8
+    assert row["ratio_lower"] <= 1.0 <= row["ratio_upper"]
+
+
+def test_tree_file_block_gives_every_tree_value(tmp_path):
+    from teamgames.sweep import run_task
+
+    _check_half_street_row(run_task(_half_street_task(tmp_path)))
+
+
+@pytest.mark.slow
+def test_tree_file_block_values_round_trip_through_the_csv(tmp_path):
+    out = tmp_path / "out.csv"
+    run_sweep([_half_street_task(tmp_path)], out, n_jobs=1)
+    (row,) = read_sweep(out)
+    _check_half_street_row(row)
+    assert not row["error"] and row["kind"] == "tree"
+
+
+def test_openspiel_tree_block_reports_what_the_tree_solvers_give(tmp_path):
+    pytest.importorskip("pyspiel")
+    from teamgames.openspiel_tree import import_openspiel_tree
+    from teamgames.sweep import run_task
+    from teamgames.tree.communication import solve_communication
+
+    cfg = parse_sweep_config({"tol": 1e-9, "openspiel": [
+        {"spec": "kuhn_poker(players=3)", "team": [0, 1], "adversary": 2, "model": "tree",
+         "solvers": ["communication"]}]})
+    (task,) = cfg.tasks
+    assert task.kind == "tree" and task.task_id.endswith(":model=tree")
+    row = run_task(task)
+    com = solve_communication(import_openspiel_tree("kuhn_poker(players=3)", team=[0, 1], adversary=2))
+    assert row["com_status"] == "optimal"
+    assert row["com_lower"] <= com.upper and com.lower <= row["com_upper"]
+    assert row["com_upper"] - row["com_lower"] <= 1e-9
+
+
+def test_tree_blocks_refuse_what_does_not_apply_by_name(tmp_path):
+    from teamgames.tree.format import save_tree
+
+    with pytest.raises(FormatError, match=r"family\[0\]\.solvers: solver 'communication'.*tree games only"):
+        parse_sweep_config({"family": [{"family": "chain", "m": 2, "n": 3, "k": 2,
+                                        "solvers": ["communication"]}]})
+    with pytest.raises(FormatError, match=r"family\[0\] \(the top-level solvers\).*tree games only"):
+        parse_sweep_config({"solvers": ["communication"], "family": [{"family": "chain", "m": 2, "n": 3,
+                                                                      "k": 2}]})
+    with pytest.raises(FormatError, match=r"openspiel\[0\]\.solvers: solver 'decentralized' on a tree"
+                                          r".* not 3"):
+        parse_sweep_config({"openspiel": [{"spec": "kuhn_poker(players=4)", "team": [0, 1, 2],
+                                           "adversary": 3, "model": "tree", "solvers": ["decentralized"]}]})
+    with pytest.raises(FormatError, match=r"openspiel\[0\]\.model: expected 'stochastic' or 'tree'"):
+        parse_sweep_config({"openspiel": [{"spec": "kuhn_poker", "team": [0], "adversary": 1,
+                                           "model": "efg"}]})
+    save_tree(_half_street_tree(), tmp_path / "hs.json")
+    text = (tmp_path / "hs.json").read_text()
+    (tmp_path / "hs.json").write_text(text.replace('"payoff": 2', '"payoff": "2/0"', 1))
+    with pytest.raises(FormatError, match=r"game\[0\]\.file\[0\]"):
+        parse_sweep_config({"game": [{"file": "hs.json"}]}, base_dir=tmp_path)

@@ -11,7 +11,7 @@ import hashlib
 import itertools
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
@@ -19,9 +19,12 @@ from typing import Any, Iterator, Mapping, Sequence
 from ..errors import FormatError, shorten_value
 from ..numerics import discount_problem
 from ..options import DEFAULT_TOL
+from .spec import SOLVERS, STOCHASTIC_SOLVERS, SweepTask, fmt_list
+from .spec import check_solvers as _solvers
 
 __all__ = [
     "SOLVERS",
+    "STOCHASTIC_SOLVERS",
     "MAX_TASKS",
     "MAX_CONFIG_BYTES",
     "SweepTask",
@@ -29,9 +32,6 @@ __all__ = [
     "parse_sweep_config",
     "load_sweep_config",
 ]
-
-#: Solver names accepted in a configuration, with their column prefix.
-SOLVERS: dict[str, str] = {"correlated": "cor", "decentralized": "dec"}
 
 #: The most tasks one configuration may expand to (counted before any is built).
 MAX_TASKS = 100_000
@@ -45,31 +45,9 @@ _RANDOM_KEYS = {"states", "team_actions", "members", "actions", "adversary_actio
                 "successors", "seeds", "solvers"}
 _VERIFY_KEYS = {"propositions", "m", "n", "k", "gamma"}
 _GAME_KEYS = {"file", "solvers"}
-_OPENSPIEL_KEYS = {"spec", "team", "adversary", "solvers"}
+_OPENSPIEL_KEYS = {"spec", "team", "adversary", "solvers", "model"}
 #: Longest OpenSpiel game string a sweep accepts.
 MAX_SPEC_CHARS = 1000
-
-
-@dataclass(frozen=True)
-class SweepTask:
-    """One independent unit of a sweep.
-
-    Attributes
-    ----------
-    task_id
-        A readable, deterministic key made of the task's parameters (the CSV's primary key).
-    kind
-        ``"family"``, ``"random"``, ``"game"`` (a game file), ``"openspiel"`` (an imported game) or
-        ``"verify"``.
-    params
-        The task's parameters (JSON-ready values), also copied into the CSV row.  A game task's
-        ``path`` (where the file is on this machine) is the one parameter that does not identify
-        the task: its ``game_sha256`` does.
-    """
-
-    task_id: str
-    kind: str
-    params: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -160,18 +138,6 @@ def _gammas(value: Any, where: str) -> list[str | float]:
     return out
 
 
-def _solvers(value: Any, where: str) -> tuple[str, ...]:
-    out = tuple(_as_list(value))
-    for i, s in enumerate(out):
-        if not isinstance(s, str) or s not in SOLVERS:
-            raise FormatError(f"{where}[{i}]: unknown solver {_short(s)} (choose from {', '.join(SOLVERS)})")
-        if s in out[:i]:
-            raise FormatError(f"{where}[{i}]: solver {s!r} is given twice")
-    if not out:
-        raise FormatError(f"{where}: empty list")
-    return out
-
-
 def _team_configs(entry: Mapping[str, Any], where: str) -> list[list[int]]:
     if "team_actions" in entry:
         if "members" in entry or "actions" in entry:
@@ -183,11 +149,6 @@ def _team_configs(entry: Mapping[str, Any], where: str) -> list[list[int]]:
         raise FormatError(f"{where}: needs team_actions, or members and actions")
     return [[a] * t for t in _ints(entry["members"], f"{where}.members", low=1)
             for a in _ints(entry["actions"], f"{where}.actions", low=1)]
-
-
-def fmt_list(x: Any) -> str:
-    """A list of action counts as ``2x3``, anything else as ``str``."""
-    return "x".join(map(str, x)) if isinstance(x, list) else str(x)
 
 
 class _Budget:
@@ -208,7 +169,14 @@ class _Budget:
 
 
 def _block_solvers(entry: Mapping[str, Any], where: str, base: Mapping[str, Any]) -> list[str]:
-    return list(_solvers(entry["solvers"], f"{where}.solvers") if "solvers" in entry else base["solvers"])
+    """A stochastic block's solvers: its own, else the top level's, else both; TMECom refused."""
+    if "solvers" in entry:
+        out, at = list(_solvers(entry["solvers"], f"{where}.solvers")), f"{where}.solvers"
+    else:
+        out, at = list(base["solvers"] or STOCHASTIC_SOLVERS), f"{where} (the top-level solvers)"
+    if "communication" in out:
+        raise FormatError(f"{at}: solver 'communication' (TMECom) applies to tree games only")
+    return out
 
 
 def _family_tasks(entry: Mapping[str, Any], where: str, base: Mapping[str, Any],
@@ -286,17 +254,22 @@ def _game_tasks(entry: Mapping[str, Any], where: str, base: Mapping[str, Any], b
                 base_dir: Path) -> Iterator[SweepTask]:
     from ..errors import TeamGamesError
     from ..io import load_game
+    from ..tree.format import is_tree_file
+    from .trees import tree_file_task
 
     entry = _check_keys(entry, _GAME_KEYS, where, required=("file",))
     files = _as_list(entry["file"])
     if not files:
         raise FormatError(f"{where}.file: empty list")
-    solvers = _block_solvers(entry, where, base)
     budget.take(where, len(files))
     for i, name in enumerate(files):
         if not isinstance(name, str) or not name:
             raise FormatError(f"{where}.file[{i}]: expected a file name, got {_short(name)}")
         path = Path(name) if os.path.isabs(name) else base_dir / name
+        if is_tree_file(path):
+            yield tree_file_task(entry, where, f"{where}.file[{i}]", base, name, path)
+            continue
+        solvers = _block_solvers(entry, where, base)
         try:
             game = load_game(path)  # refuses a FIFO or a device before anything reads it
             data = path.read_bytes()
@@ -326,8 +299,16 @@ def _openspiel_tasks(entry: Mapping[str, Any], where: str, base: Mapping[str, An
     adversary = _ints(entry["adversary"], f"{where}.adversary", low=0)
     if len(adversary) != 1:
         raise FormatError(f"{where}.adversary: expected one player number")
-    solvers = _block_solvers(entry, where, base)
+    model = entry.get("model", "stochastic")
+    if model not in ("stochastic", "tree"):
+        raise FormatError(f"{where}.model: expected 'stochastic' or 'tree', got {_short(model)}")
     budget.take(where, len(specs))
+    if model == "tree":
+        from .trees import openspiel_tree_tasks
+
+        yield from openspiel_tree_tasks(entry, where, base, specs, team, adversary[0])
+        return
+    solvers = _block_solvers(entry, where, base)
     for spec in specs:
         yield SweepTask(f"openspiel:{spec}:team={fmt_list(team)}:adv={adversary[0]}", "openspiel", {
             "game": f"openspiel:{spec} team={fmt_list(team)} adversary={adversary[0]}",
@@ -404,13 +385,10 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config", defaul
         spec = ["goofspiel(players=3,num_cards=3,imp_info=False)"]
         team = [0, 1]
         adversary = 2
+        model = "tree"                         # optional: the tree import (hidden information)
 
-        [[verify]]                             # the paper's claims (teamgames verify)
+        [[verify]]                             # the paper's claims: see docs/reference/sweeps.md
         propositions = ["prop1", "prop2"]      # or "all" (prop1, prop2, prop3, pou)
-        m = 2
-        n = [3, 4]
-        k = 3                                  # prop2 and prop3 only
-        gamma = "9/10"                         # optional: default, the symbolic statements
 
     Every scalar may be a list; a block expands to the product of its lists.
 
@@ -442,7 +420,7 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config", defaul
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise FormatError(f"{where}.name: expected a string")
-    solvers = _solvers(data.get("solvers", list(SOLVERS)), f"{where}.solvers")
+    solvers = None if "solvers" not in data else _solvers(data["solvers"], f"{where}.solvers")
     tol = _positive_finite(data.get("tol", DEFAULT_TOL), f"{where}.tol", below=1.0)
     tl = data.get("time_limit")
     time_limit = None if tl is None else _positive_finite(tl, f"{where}.time_limit")
@@ -470,7 +448,7 @@ def parse_sweep_config(data: Mapping[str, Any], *, where: str = "config", defaul
         if t.task_id in seen:
             raise FormatError(f"{where}: task {t.task_id!r} appears twice")
         seen.add(t.task_id)
-    return SweepConfig(name, solvers, tol, time_limit, tuple(tasks))
+    return SweepConfig(name, solvers or STOCHASTIC_SOLVERS, tol, time_limit, tuple(tasks))
 
 
 def _read_config_text(p: Path) -> str:

@@ -50,6 +50,7 @@ SWEEP_COLUMNS: tuple[str, ...] = (
     "tol", "time_limit",
     "cor_value", "cor_lower", "cor_upper", "cor_status",
     "dec_value", "dec_lower", "dec_upper", "dec_status",
+    "com_value", "com_lower", "com_upper", "com_status",
     "ratio", "ratio_lower", "ratio_upper",
     "verify_status", "detail", "error",
 )
@@ -75,7 +76,7 @@ def sweep_digest(tasks: Iterable[SweepTask]) -> str:
     h = hashlib.sha256()
     for t in tasks:
         params = {k: v for k, v in t.params.items()
-                  if k != "memory_limit" and not (t.kind == "game" and k == "path")}
+                  if k != "memory_limit" and not (t.kind in ("game", "tree") and k == "path")}
         h.update(json.dumps([t.task_id, t.kind, params], sort_keys=True, default=str).encode())
         h.update(b"\n")
     return h.hexdigest()

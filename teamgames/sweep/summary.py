@@ -18,7 +18,7 @@ def _group(row: Mapping[str, Any]) -> str:
             return f"{row['family']} m={row['m']} n={row['n']}" + ("" if k is None else f" k={k}")
         # other families: their parameters are in the task id; the discount varies within a group
         return " ".join(p for p in str(row["task_id"]).split(":") if not p.startswith("gamma="))
-    if row["kind"] in ("game", "openspiel"):
+    if row["kind"] in ("game", "openspiel", "tree"):
         return f"game {row['game']}"
     if row["kind"] == "random":
         return (f"random S={row['states']} team={row['team_actions']} adv={row['adversary_actions']}"

@@ -148,10 +148,15 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     ratio ``E_cor / E_dec`` and its certified interval ``[cor_lower / dec_upper, cor_upper / dec_lower]``.
     Verify tasks run :func:`teamgames.audit.verify_report` and record whether the toolkit's numbers
     agree with its proofs (``verify_status``: ``consistent`` or ``inconsistent``), the values it
-    computed, and every claim's status (``detail``).
+    computed, and every claim's status (``detail``).  Tree tasks run
+    :func:`teamgames.sweep.trees.run_tree_task`.
     """
     if task.kind == "verify":
         return _run_verify(task.params)
+    if task.kind == "tree":
+        from .trees import run_tree_task
+
+        return run_tree_task(task)
     p = task.params
     game = _build_game(task)
     out: dict[str, Any] = {}
