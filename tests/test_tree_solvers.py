@@ -388,6 +388,36 @@ def test_iteration_limit_still_reports_a_certified_interval():
         assert cut.gap <= 1e-9
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_tmecor_with_the_milp_oracle_and_heuristic_columns_against_brute_force(seed):
+    # the MILP oracle's run (heuristic columns first, HiGHS when they stall) meets brute force
+    g = signal_game(seed, exact=False)
+    cor = solve_correlated(g, oracle="milp", tol=1e-7)
+    want = brute_correlated(signal_game(seed))  # its exact twin
+    assert cor.status == Status.OPTIMAL
+    assert cor.lower - 1e-9 <= want <= cor.upper + 1e-9 and cor.gap <= 1e-7
+
+
+def test_milp_time_limit_before_any_profile_ends_as_time_limit_with_a_certified_interval(monkeypatch):
+    from teamgames.tree import team_oracle
+
+    g = signal_game(2, exact=False)
+    want = brute_correlated(signal_game(2))
+
+    def stopped(self, c, c_exact=None, *, time_limit=None, rel_gap=0.0):
+        raise team_oracle.OracleTimeLimit("stopped")
+
+    monkeypatch.setattr(team_oracle.TeamBestResponse, "__call__", stopped)
+    import teamgames.tree.correlated as correlated
+
+    stub = team_oracle.OracleResult(actions=np.zeros(g.n_infosets, dtype=np.int64), value=-np.inf,
+                                    upper=np.inf, upper_exact=None, proven=False, method="stub")
+    monkeypatch.setattr(correlated, "alternating_profile", lambda sf, c: stub)  # one poor profile
+    cut = solve_correlated(g, oracle="milp", tol=1e-12, time_limit=60)
+    assert cut.status == Status.TIME_LIMIT and cut.info["stop"] == "time_limit"
+    assert cut.lower - 1e-9 <= want <= cut.upper + 1e-9
+
+
 # ---------------------------------------------------------------------------- Kuhn poker (OpenSpiel)
 def _kuhn(players: int, adversary: int) -> TreeGame:
     pytest.importorskip("pyspiel")

@@ -52,7 +52,13 @@ from .model import TreeGame
 from .results import TreeSolveResult
 from .sequence_form import TEAM, SequenceForm, sequence_form, team_as_one_form
 from .strategy import ProfileDistribution, behavioral_from_plan, realization_plan
-from .team_oracle import MAX_ENUMERATION, OracleResult, TeamBestResponse, relaxed_upper
+from .team_oracle import (
+    MAX_ENUMERATION,
+    OracleTimeLimit,
+    TeamBestResponse,
+    alternating_profile,
+    relaxed_upper,
+)
 
 __all__ = ["solve_correlated", "ORACLES"]
 
@@ -164,36 +170,55 @@ class _Run:
 
 
 def _column_generation(sf: SequenceForm, team_br: TeamBestResponse, relax: _Relaxation, *, eps: float,
-                       max_iter: int, time_limit: float | None, t0: float) -> _Run:
-    """Master LP over the profiles found so far; the oracle's best profile enters while it beats it."""
+                       max_iter: int, time_limit: float | None, t0: float, com_up: float) -> _Run:
+    """Master LP over the profiles found so far; a profile enters while it beats the master's value.
+
+    Each round first bounds the team's best response to the master's adversary plan by the cheap
+    relaxation, and stops when that bound or ``com_up`` (TMECom's certified upper bound, which
+    bounds TMECor) meets the master's value.  With the MILP oracle a heuristic profile (members
+    best-responding in turn) enters when it beats the master's value; HiGHS runs only when it does
+    not, and its dual bound (never its incumbent) bounds the round.  A MILP stopped by the time
+    limit before it found a profile ends the run as ``time_limit``.
+    """
     adv = sf.game.adversary
     F, f = sf.constraints(adv)
     base = sf.leaf_reach * sf.leaf_payoff
 
-    def best_profile(y_plan: NDArray[np.float64]) -> tuple[OracleResult, float]:
-        left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
-        c = base * y_plan[sf.leaf_seq[adv]]
-        orc = team_br(c, time_limit=left)
-        return orc, min(orc.upper, relax(c))
+    def left() -> float | None:
+        return None if time_limit is None else time_limit - (time.perf_counter() - t0)
 
     uniform = realization_plan(sf, adv, {int(i): np.full(int(sf.infoset_actions[i]), 1.0 / sf.infoset_actions[i])
                                          for i in sf.infosets_of(adv)})
-    orc, best_up = best_profile(uniform)
-    plans = [orc.actions]
-    seen = {orc.actions.tobytes()}
-    cols = [_column(sf, orc.actions)]
-    best_y, best_y_plan, proven = uniform, uniform, orc.proven
+    c0 = base * uniform[sf.leaf_seq[adv]]
+    first = alternating_profile(sf, c0) if team_br.use_milp else team_br(c0, time_limit=left())
+    best_up, proven = min(first.upper, relax(c0)), True
+    plans, seen, cols = [first.actions], {first.actions.tobytes()}, [_column(sf, first.actions)]
+    best_y, best_y_plan, method = uniform, uniform, first.method
     status, stop, it = Status.OPTIMAL, "converged", 0
     while True:
         it += 1
         lp = zero_sum_lp(sp.csr_array(np.column_stack(cols)), sp.csr_array(np.ones((1, len(cols)))),
                          np.ones(1), F, f)
         y_plan = _adversary_plan(sf, lp.y)
-        orc, ub = best_profile(y_plan)
-        if ub < best_up:
-            best_up, best_y, best_y_plan, proven = ub, lp.y, y_plan, orc.proven or ub < orc.upper
-        if best_up - lp.value <= eps / 4:
+        c = base * y_plan[sf.leaf_seq[adv]]
+        rel = relax(c)
+        if rel < best_up:
+            best_up, best_y, best_y_plan, proven = rel, lp.y, y_plan, True
+        if min(best_up, com_up) - lp.value <= eps / 4:
             break
+        orc = alternating_profile(sf, c) if team_br.use_milp else None
+        if orc is None or orc.value <= lp.value + eps / 4 or orc.actions.tobytes() in seen:
+            try:
+                orc = team_br(c, time_limit=left())
+            except OracleTimeLimit:
+                status, stop = Status.TIME_LIMIT, "time_limit"
+                break
+            method = orc.method
+            ub = min(orc.upper, rel)
+            if ub < best_up:
+                best_up, best_y, best_y_plan, proven = ub, lp.y, y_plan, orc.proven or ub < orc.upper
+            if min(best_up, com_up) - lp.value <= eps / 4:
+                break
         key = orc.actions.tobytes()
         if key in seen:
             stop = "no new profile"
@@ -211,14 +236,17 @@ def _column_generation(sf: SequenceForm, team_br: TeamBestResponse, relax: _Rela
         cols.append(_column(sf, orc.actions))
     return _Run(plans=plans, lam=lp.z, master_value=lp.value, best_up=best_up, best_y=best_y,
                 best_y_plan=best_y_plan, proven=proven, status=status, stop=stop, iterations=it,
-                oracle_method=orc.method)
+                oracle_method=method)
 
 
 def _communication_upper(game: TreeGame) -> tuple[float, Fraction | None, NDArray[np.float64],
                                                   tuple[Fraction, ...] | None] | None:
-    """TMECom's certified upper bound and adversary plan (None if its LP is not certified)."""
+    """TMECom's certified upper bound and adversary plan (None without the team observation, or if
+    its LP is not certified): ``TMECor <= TMECom``, so it bounds TMECor too."""
     from .communication import solve_communication
 
+    if not game.has_team_keys:
+        return None
     try:
         com = solve_communication(game, exact=False)
     except NotCertifiedError:
@@ -282,7 +310,9 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     sf = sequence_form(game)
     team_br = TeamBestResponse(sf, method=oracle, max_enumeration=max_enumeration)
     relax = _Relaxation(game, sf)
-    run = _column_generation(sf, team_br, relax, eps=eps, max_iter=max_iter, time_limit=time_limit, t0=t0)
+    com = _communication_upper(game)  # the starting upper bound
+    run = _column_generation(sf, team_br, relax, eps=eps, max_iter=max_iter, time_limit=time_limit, t0=t0,
+                             com_up=np.inf if com is None else com[0])
     status, stop, it, plans = run.status, run.stop, run.iterations, run.plans
     best_up, best_y, best_y_plan, proven_loop = run.best_up, run.best_y, run.best_y_plan, run.proven
     lam = np.maximum(run.lam, 0.0)
@@ -293,12 +323,9 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     lo, lo_q, dist = _lower(game, sf, np.asarray(plans), lam, exact=game.is_exact,
                             prove_with=up_q if exact else None)
     upper_from = "oracle"
-    if game.has_team_keys and (up_q is None or up_q != lo_q) and (
-            time_limit is None or time.perf_counter() - t0 < time_limit):
+    if com is not None and (up_q is None or up_q != lo_q) and com[0] < up:
         # TMECor <= TMECom: the communication certificate's adversary plan bounds TMECor too
-        com = _communication_upper(game)
-        if com is not None and com[0] < up:
-            up, up_q, y_f, y_q, proven_up, upper_from = (*com, True, "communication")
+        up, up_q, y_f, y_q, proven_up, upper_from = (*com, True, "communication")
     if lo > up + max(1e-9, 1e-9 * abs(up)):
         raise NotCertifiedError(f"correlated: lower {lo!r} above upper {up!r} (a bug in the certificate)")
     proven = lo_q if lo_q is not None and lo_q == up_q else None

@@ -39,13 +39,18 @@ from ..errors import ResourceLimitError, SolverError
 from .best_response import best_response, best_response_exact, float_margin
 from .sequence_form import SequenceForm, node_levels
 
-__all__ = ["OracleResult", "TeamBestResponse", "team_best_response", "relaxed_upper", "reduced_plan_count", "reduced_plans",
+__all__ = ["OracleResult", "OracleTimeLimit", "TeamBestResponse", "alternating_profile",
+           "team_best_response", "relaxed_upper", "reduced_plan_count", "reduced_plans",
            "MAX_ENUMERATION"]
 
 #: The most profiles enumeration visits before the MILP is used instead.
 MAX_ENUMERATION = 200_000
 _MIP_FEAS_TOL = 1e-10  # the smallest value HiGHS accepts
 _CHUNK = 4_000_000  # entries of the (profiles x leaves) block evaluated at once
+
+
+class OracleTimeLimit(SolverError):
+    """The MILP oracle's time limit passed before HiGHS found a profile (no column, no bound)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,7 +191,7 @@ class TeamBestResponse:
         cut short, its incumbent and its dual bound (never the incumbent's value) are returned.
         """
         if self.use_alternating:
-            return _alternating(self.sf, c)
+            return alternating_profile(self.sf, c)
         if self.use_milp:
             return _milp(self.sf, c, time_limit=time_limit, rel_gap=rel_gap)
         sf, last, K = self.sf, self.last, self.K
@@ -323,6 +328,9 @@ def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None 
         warnings.filterwarnings("ignore", message="Unrecognized options detected")
         res = milp(obj, integrality=integrality, bounds=Bounds(0, 1),
                    constraints=LinearConstraint(A, np.concatenate(lo), np.concatenate(hi)), options=options)
+    if res.status == 1 and res.x is None:
+        raise OracleTimeLimit("team best response MILP: stopped by the time limit before a profile",
+                              status=res.message)
     if res.status not in (0, 1) or res.x is None:
         raise SolverError("team best response MILP: HiGHS did not solve it", status=res.message)
     x = np.rint(res.x[:n_r])
@@ -342,7 +350,7 @@ def _milp(sf: SequenceForm, c: NDArray[np.float64], *, time_limit: float | None 
                         proven=False, method="milp" if res.status == 0 else "milp (stopped with a gap)")
 
 
-def _alternating(sf: SequenceForm, c: NDArray[np.float64], *, max_rounds: int = 100) -> OracleResult:
+def alternating_profile(sf: SequenceForm, c: NDArray[np.float64], *, max_rounds: int = 100) -> OracleResult:
     """A heuristic profile: each member in turn best-responds exactly to the others' pure plans.
 
     Starts with each member best-responding to the others playing uniformly, then improves one
