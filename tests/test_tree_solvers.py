@@ -418,6 +418,21 @@ def test_milp_time_limit_before_any_profile_ends_as_time_limit_with_a_certified_
     assert cut.lower - 1e-9 <= want <= cut.upper + 1e-9
 
 
+def test_start_plan_bounds_are_recomputed_so_any_plan_is_safe():
+    g = signal_game(1, exact=False)
+    want = brute_correlated(signal_game(1))
+    com = solve_communication(g)
+    n_adv = sequence_form(g).n_sequences[g.adversary]
+    rng = np.random.default_rng(3)
+    for plan in (com.adversary_plan, rng.random(n_adv) * 5):  # TMECom's, and not a plan at all
+        cor = solve_correlated(g, tol=1e-7, start_plan=plan)
+        assert cor.status == Status.OPTIMAL and cor.lower - 1e-9 <= want <= cor.upper + 1e-9
+    with pytest.raises(GameValidationError, match="start_plan: expected"):
+        solve_correlated(g, start_plan=np.ones(n_adv + 1))
+    with pytest.raises(GameValidationError, match="start_plan: expected"):
+        solve_correlated(g, start_plan=-np.ones(n_adv))
+
+
 # ---------------------------------------------------------------------------- Kuhn poker (OpenSpiel)
 def _kuhn(players: int, adversary: int) -> TreeGame:
     pytest.importorskip("pyspiel")

@@ -254,9 +254,22 @@ def _communication_upper(game: TreeGame) -> tuple[float, Fraction | None, NDArra
     return com.upper, com.upper_exact, com.adversary_plan, com.adversary_plan_exact
 
 
+def _start_upper(sf: SequenceForm, relax: _Relaxation, start_plan: NDArray[np.float64]
+                 ) -> tuple[float, None, NDArray[np.float64], None]:
+    """The proven bound of a given adversary plan (made consistent through its behavioral form)."""
+    adv = sf.game.adversary
+    y = np.asarray(start_plan, dtype=np.float64)
+    if y.shape != (sf.n_sequences[adv],) or not np.all(np.isfinite(y)) or np.any(y < 0):
+        raise GameValidationError(f"start_plan: expected {sf.n_sequences[adv]} finite nonnegative "
+                                  f"numbers (the adversary's sequences), got shape {y.shape}")
+    y_plan = _adversary_plan(sf, y)
+    return relax(sf.leaf_reach * sf.leaf_payoff * y_plan[sf.leaf_seq[adv]]), None, y_plan, None
+
+
 def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, exact: bool = False,
                      max_iter: int = 10_000, oracle: str = "auto", max_enumeration: int = MAX_ENUMERATION,
-                     time_limit: float | None = None) -> TreeSolveResult:
+                     time_limit: float | None = None,
+                     start_plan: NDArray[np.float64] | None = None) -> TreeSolveResult:
     """TMECor: the ex-ante correlated team value of a game tree, by column generation, certified.
 
     Parameters
@@ -279,6 +292,11 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
         The most profiles the enumeration oracle visits (``"auto"`` switches to the MILP beyond).
     time_limit
         An opt-in wall-clock limit in seconds (None: no clock).
+    start_plan
+        An adversary realization plan (over its sequences) whose bound starts the run, such as a
+        TMECom solve's ``adversary_plan`` (``TMECor <= TMECom``); its bound is recomputed here (the
+        relaxation against it), so any plan is safe.  None: TMECom is solved first when the game
+        has the team observation.
 
     Returns
     -------
@@ -310,7 +328,7 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     sf = sequence_form(game)
     team_br = TeamBestResponse(sf, method=oracle, max_enumeration=max_enumeration)
     relax = _Relaxation(game, sf)
-    com = _communication_upper(game)  # the starting upper bound
+    com = _communication_upper(game) if start_plan is None else _start_upper(sf, relax, start_plan)
     run = _column_generation(sf, team_br, relax, eps=eps, max_iter=max_iter, time_limit=time_limit, t0=t0,
                              com_up=np.inf if com is None else com[0])
     status, stop, it, plans = run.status, run.stop, run.iterations, run.plans
@@ -325,7 +343,8 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     upper_from = "oracle"
     if com is not None and (up_q is None or up_q != lo_q) and com[0] < up:
         # TMECor <= TMECom: the communication certificate's adversary plan bounds TMECor too
-        up, up_q, y_f, y_q, proven_up, upper_from = (*com, True, "communication")
+        up, up_q, y_f, y_q, proven_up = (*com, True)
+        upper_from = "communication" if start_plan is None else "start_plan"
     if lo > up + max(1e-9, 1e-9 * abs(up)):
         raise NotCertifiedError(f"correlated: lower {lo!r} above upper {up!r} (a bug in the certificate)")
     proven = lo_q if lo_q is not None and lo_q == up_q else None
