@@ -17,7 +17,12 @@ games", NeurIPS; Celli and Gatti 2018): a **master LP** over the profiles found 
 (:func:`~teamgames.tree.communication.zero_sum_lp` with ``z = lambda``), whose multipliers are the
 adversary's plan ``y``; an **oracle**, the team's best profile against ``y``
 (:func:`~teamgames.tree.team_oracle.team_best_response`), whose profile enters the master when it
-beats the master's value.
+beats the master's value.  Each round first bounds the team's best response by a cheap
+relaxation (below) and stops when that bound, or TMECom's certified upper bound solved first
+(``TMECor <= TMECom``), meets the master's value; with the MILP oracle a heuristic profile (members
+best-responding in turn) enters while it beats the master's value, and HiGHS runs only when the
+heuristic stalls.  On goofspiel with 4 hidden cards (653,141 nodes) the first heuristic profile
+already attains TMECom's bound, so TMECor is certified without any MILP.
 
 Certificate: ``lower`` is the exact worst case of the returned distribution (its weights rounded to
 rationals, the adversary's best response computed exactly; :func:`teamgames.tree.evaluate.worst_case`);
