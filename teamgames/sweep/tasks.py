@@ -148,21 +148,23 @@ def run_task(task: SweepTask) -> dict[str, Any]:
     ratio ``E_cor / E_dec`` and its certified interval ``[cor_lower / dec_upper, cor_upper / dec_lower]``.
     Verify tasks run :func:`teamgames.audit.verify_report` and record whether the toolkit's numbers
     agree with its proofs (``verify_status``: ``consistent`` or ``inconsistent``), the values it
-    computed, and every claim's status (``detail``).  Tree tasks run
-    :func:`teamgames.sweep.trees.run_tree_task`.
+    computed, and every claim's status (``detail``).  Tree tasks (:mod:`teamgames.sweep.trees`)
+    run the tree solvers the same way (``com_*`` for TMECom; the ratio is ``TMECor / TME``).
     """
     if task.kind == "verify":
         return _run_verify(task.params)
-    if task.kind == "tree":
-        from .trees import run_tree_task
-
-        return run_tree_task(task)
     p = task.params
-    game = _build_game(task)
+    solve: Callable[..., Any] = _solve
+    if task.kind == "tree":
+        from .trees import build_tree, solve_tree
+
+        game, solve = build_tree(p), solve_tree
+    else:
+        game = _build_game(task)
     out: dict[str, Any] = {}
     results = {}
     for solver in p["solvers"]:
-        res = _solve(game, solver, tol=p["tol"], time_limit=p["time_limit"])
+        res = solve(game, solver, tol=p["tol"], time_limit=p["time_limit"])
         results[solver] = res
         pre = SOLVERS[solver]
         out.update({f"{pre}_value": res.value, f"{pre}_lower": res.lower, f"{pre}_upper": res.upper,

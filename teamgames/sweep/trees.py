@@ -16,7 +16,8 @@ A tree task's solvers are the tree model's team values, each a certified interva
 Without its own ``solvers`` (or the configuration's), a tree task runs ``correlated`` and
 ``communication``; ``decentralized`` runs only when asked, and a team of three or more members is
 refused for it by name, when the configuration is read.  The settings ``tol`` and ``time_limit``
-apply (the time limit is opt-in wall clock for TMECor and TME; TMECom is one LP).
+apply (the time limit is opt-in wall clock for TMECor and TME; TMECom is one LP).  The task runs in
+:func:`teamgames.sweep.tasks.run_task`, as every other.
 """
 
 from __future__ import annotations
@@ -26,10 +27,10 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
 
 from ..errors import FormatError, TeamGamesError
-from .spec import SOLVERS, SweepTask, check_solvers, fmt_list
+from .spec import SweepTask, check_solvers, fmt_list
 
-__all__ = ["TREE_SOLVERS", "TREE_DEFAULT_SOLVERS", "tree_file_task", "openspiel_tree_tasks",
-           "run_tree_task"]
+__all__ = ["TREE_SOLVERS", "TREE_DEFAULT_SOLVERS", "tree_file_task", "openspiel_tree_tasks", "build_tree",
+           "solve_tree"]
 
 #: Every solver a tree task accepts, and those it runs by default.
 TREE_SOLVERS = ("correlated", "communication", "decentralized")
@@ -97,7 +98,7 @@ def openspiel_tree_tasks(entry: Mapping[str, Any], where: str, base: Mapping[str
             "solvers": solvers, **_settings(base)})
 
 
-def _build_tree(p: Mapping[str, Any]) -> Any:
+def build_tree(p: Mapping[str, Any]) -> Any:
     """The task's tree; a file whose content changed since the sweep was configured is refused."""
     if p["source"] == "openspiel":
         from ..openspiel_tree import import_openspiel_tree
@@ -114,7 +115,8 @@ def _build_tree(p: Mapping[str, Any]) -> Any:
                           memory_limit=p.get("memory_limit"))
 
 
-def _solve(tree: Any, solver: str, *, tol: float, time_limit: float | None) -> Any:
+def solve_tree(tree: Any, solver: str, *, tol: float, time_limit: float | None) -> Any:
+    """One tree solver's certified result (the names of :data:`TREE_SOLVERS`)."""
     if solver == "communication":
         from ..tree.communication import solve_communication
 
@@ -126,27 +128,3 @@ def _solve(tree: Any, solver: str, *, tol: float, time_limit: float | None) -> A
     from ..tree.uncorrelated import solve_uncorrelated
 
     return solve_uncorrelated(tree, tol=tol, time_limit=time_limit)
-
-
-def run_tree_task(task: SweepTask) -> dict[str, Any]:
-    """Build the task's tree and run its solvers: each one's value, certified interval, status and
-    seconds; with ``correlated`` and ``decentralized``, the ratio ``TMECor / TME`` and its
-    certified interval (:func:`teamgames.results.ratio_interval`) where the bounds are positive."""
-    from ..results import ratio_interval
-
-    p = task.params
-    tree = _build_tree(p)
-    out: dict[str, Any] = {}
-    results = {}
-    for solver in p["solvers"]:
-        res = _solve(tree, solver, tol=p["tol"], time_limit=p["time_limit"])
-        results[solver] = res
-        pre = SOLVERS[solver]
-        out.update({f"{pre}_value": res.value, f"{pre}_lower": res.lower, f"{pre}_upper": res.upper,
-                    f"{pre}_status": res.status, f"{pre}_seconds": res.seconds})
-    if "correlated" in results and "decentralized" in results:
-        cor, tme = results["correlated"], results["decentralized"]
-        ends = ratio_interval((cor.lower, cor.upper), (tme.lower, tme.upper))
-        if ends is not None:
-            out["ratio"], out["ratio_lower"], out["ratio_upper"] = cor.value / tme.value, ends[0], ends[1]
-    return out
