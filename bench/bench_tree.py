@@ -12,8 +12,9 @@ Cases (the floors of the issue "Games where members see only their own informati
 * **cross-check, goofspiel 3 players imp_info=False 4 cards**: TMECom = TMECor = the stochastic
   model's E_cor, all three exact (the 3-card check is a test; this one is too slow for the suite).
 
-TMECor starts from the TMECom solve's adversary plan (``solve_correlated(start_plan=...)``), so its
-time does not include a second TMECom LP.
+On Leduc TMECor starts from the TMECom solve's adversary plan (``solve_correlated(start_plan=...)``),
+so its time does not include a second TMECom LP; elsewhere TMECor solves TMECom itself, whose own
+certified upper bound is tighter than the float margin of a recomputed bound on a big tree.
 
 Usage::
 
@@ -76,7 +77,7 @@ def _solve(which: str, tree: Any, *, time_limit: float | None, start_plan: Any =
 
 
 def _case(spec: str, team: list[int], adversary: int, *, values: tuple[str, ...],
-          time_limit: float | None) -> dict[str, Any]:
+          time_limit: float | None, start_from_com: bool = False) -> dict[str, Any]:
     load0 = _load()
     stats = ImportStats()
     cpu0, t0 = time.process_time(), time.perf_counter()
@@ -89,7 +90,7 @@ def _case(spec: str, team: list[int], adversary: int, *, values: tuple[str, ...]
     plan = None
     for v in values:
         row, res = _solve(v, tree, time_limit=time_limit, start_plan=plan)
-        if v == "TMECom" and res is not None:
+        if v == "TMECom" and res is not None and start_from_com:
             plan = res.adversary_plan
         row["seconds_with_import"] = row["seconds"] + wall
         out["solves"].append(row)
@@ -166,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
                            values=("TMECom", "TMECor"), time_limit=args.leduc_seconds))
     if not (args.skip_leduc or args.only_crosscheck):
         cases.append(_case("leduc_poker(players=3)", [0, 1], 2, values=("TMECom", "TMECor"),
-                           time_limit=args.leduc_seconds))
+                           time_limit=args.leduc_seconds, start_from_com=True))
     for ch in checks:
         secs = ch["seconds"]
         print(f"cross-check {ch['game']} ({ch['nodes']} tree nodes, load {ch['load_start']:.1f}): "

@@ -300,8 +300,9 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     start_plan
         An adversary realization plan (over its sequences) whose bound starts the run, such as a
         TMECom solve's ``adversary_plan`` (``TMECor <= TMECom``); its bound is recomputed here (the
-        relaxation against it), so any plan is safe.  None: TMECom is solved first when the game
-        has the team observation.
+        relaxation against it), so any plan is safe, but that float bound carries a rounding margin
+        (on a tree of 653,141 nodes a few 1e-9) that TMECom's own certificate does not.  None:
+        TMECom is solved first when the game has the team observation.
 
     Returns
     -------
