@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         if cards == 4 and args.skip_goofspiel4:
             continue
         cases.append(_case(f"goofspiel(players=3,imp_info=True,num_cards={cards})", [0, 1], 2,
-                           values=("TMECom", "TMECor"), time_limit=args.leduc_seconds))
+                           values=("TMECom", "TMECor"), time_limit=None))  # certified without a clock
     if not (args.skip_leduc or args.only_crosscheck):
         cases.append(_case("leduc_poker(players=3)", [0, 1], 2, values=("TMECom", "TMECor"),
                            time_limit=args.leduc_seconds, start_from_com=True))

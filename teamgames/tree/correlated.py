@@ -302,7 +302,8 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
         TMECom solve's ``adversary_plan`` (``TMECor <= TMECom``); its bound is recomputed here (the
         relaxation against it), so any plan is safe, but that float bound carries a rounding margin
         (on a tree of 653,141 nodes a few 1e-9) that TMECom's own certificate does not.  None:
-        TMECom is solved first when the game has the team observation.
+        TMECom is solved first when the game has the team observation (with a ``time_limit``:
+        at the end, if time is left, as its LP has no clock).
 
     Returns
     -------
@@ -334,7 +335,10 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     sf = sequence_form(game)
     team_br = TeamBestResponse(sf, method=oracle, max_enumeration=max_enumeration)
     relax = _Relaxation(game, sf)
-    com = _communication_upper(game) if start_plan is None else _start_upper(sf, relax, start_plan)
+    # the starting upper bound: TMECom first, unless a clock is set (its LP has no time limit: on a
+    # big tree it is solved at the end, if time is left) or a plan is given
+    com = (_start_upper(sf, relax, start_plan) if start_plan is not None
+           else _communication_upper(game) if time_limit is None else None)
     run = _column_generation(sf, team_br, relax, eps=eps, max_iter=max_iter, time_limit=time_limit, t0=t0,
                              com_up=np.inf if com is None else com[0])
     status, stop, it, plans = run.status, run.stop, run.iterations, run.plans
@@ -347,6 +351,9 @@ def solve_correlated(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0, ex
     lo, lo_q, dist = _lower(game, sf, np.asarray(plans), lam, exact=game.is_exact,
                             prove_with=up_q if exact else None)
     upper_from = "oracle"
+    if com is None and start_plan is None and (up_q is None or up_q != lo_q) and (
+            time_limit is None or time.perf_counter() - t0 < time_limit):
+        com = _communication_upper(game)
     if com is not None and (up_q is None or up_q != lo_q) and com[0] < up:
         # TMECor <= TMECom: the communication certificate's adversary plan bounds TMECor too
         up, up_q, y_f, y_q, proven_up = (*com, True)
