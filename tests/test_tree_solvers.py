@@ -388,6 +388,51 @@ def test_iteration_limit_still_reports_a_certified_interval():
         assert cut.gap <= 1e-9
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_tmecor_with_the_milp_oracle_and_heuristic_columns_against_brute_force(seed):
+    # the MILP oracle's run (heuristic columns first, HiGHS when they stall) meets brute force
+    g = signal_game(seed, exact=False)
+    cor = solve_correlated(g, oracle="milp", tol=1e-7)
+    want = brute_correlated(signal_game(seed))  # its exact twin
+    assert cor.status == Status.OPTIMAL
+    assert cor.lower - 1e-9 <= want <= cor.upper + 1e-9 and cor.gap <= 1e-7
+
+
+def test_milp_time_limit_before_any_profile_ends_as_time_limit_with_a_certified_interval(monkeypatch):
+    from teamgames.tree import team_oracle
+
+    g = signal_game(2, exact=False)
+    want = brute_correlated(signal_game(2))
+
+    def stopped(self, c, c_exact=None, *, time_limit=None, rel_gap=0.0):
+        raise team_oracle.OracleTimeLimit("stopped")
+
+    monkeypatch.setattr(team_oracle.TeamBestResponse, "__call__", stopped)
+    import teamgames.tree.correlated as correlated
+
+    stub = team_oracle.OracleResult(actions=np.zeros(g.n_infosets, dtype=np.int64), value=-np.inf,
+                                    upper=np.inf, upper_exact=None, proven=False, method="stub")
+    monkeypatch.setattr(correlated, "alternating_profile", lambda sf, c: stub)  # one poor profile
+    cut = solve_correlated(g, oracle="milp", tol=1e-12, time_limit=60)
+    assert cut.status == Status.TIME_LIMIT and cut.info["stop"] == "time_limit"
+    assert cut.lower - 1e-9 <= want <= cut.upper + 1e-9
+
+
+def test_start_plan_bounds_are_recomputed_so_any_plan_is_safe():
+    g = signal_game(1, exact=False)
+    want = brute_correlated(signal_game(1))
+    com = solve_communication(g)
+    n_adv = sequence_form(g).n_sequences[g.adversary]
+    rng = np.random.default_rng(3)
+    for plan in (com.adversary_plan, rng.random(n_adv) * 5):  # TMECom's, and not a plan at all
+        cor = solve_correlated(g, tol=1e-7, start_plan=plan)
+        assert cor.status == Status.OPTIMAL and cor.lower - 1e-9 <= want <= cor.upper + 1e-9
+    with pytest.raises(GameValidationError, match="start_plan: expected"):
+        solve_correlated(g, start_plan=np.ones(n_adv + 1))
+    with pytest.raises(GameValidationError, match="start_plan: expected"):
+        solve_correlated(g, start_plan=-np.ones(n_adv))
+
+
 # ---------------------------------------------------------------------------- Kuhn poker (OpenSpiel)
 def _kuhn(players: int, adversary: int) -> TreeGame:
     pytest.importorskip("pyspiel")
@@ -453,6 +498,26 @@ def test_relaxed_upper_bounds_every_profile_against_any_adversary_plan():
         assert abs(best.value - milp.value) <= 1e-9      # two exact methods, one maximum
         assert best.value <= best.upper and best.value <= milp.upper + 1e-12
         assert relaxed_upper(sf, c) >= best.upper - 1e-12
+
+
+def test_milp_oracle_stopped_with_a_gap_bounds_by_its_dual_bound_not_its_incumbent():
+    # HiGHS told to stop at a 90% relative gap returns an incumbent below the true maximum
+    # (enumeration, a second exact method); the oracle's upper bound must still be above it
+    from teamgames.tree.best_response import leaf_weights
+    from teamgames.tree.strategy import realization_plan
+    from teamgames.tree.team_oracle import TeamBestResponse
+
+    g = signal_game(2, signals=3, movers=(0, 2, 1))
+    sf = sequence_form(g)
+    adv = g.adversary
+    rng = np.random.default_rng(0)
+    probs = {int(i): rng.dirichlet(np.ones(int(sf.infoset_actions[i]))) for i in sf.infosets_of(adv)}
+    c = leaf_weights(sf, {adv: realization_plan(sf, adv, probs)})
+    best = TeamBestResponse(sf, method="enumerate")(c)
+    gappy = TeamBestResponse(sf, method="milp")(c, rel_gap=0.9)
+    assert gappy.value < best.value - 0.05         # the case: HiGHS stopped with a gap
+    assert gappy.upper >= best.value               # the incumbent's value would not bound it
+    assert not gappy.proven
 
 
 def test_communication_strategy_re_evaluated_gives_its_lower_bound_and_json_keys():
