@@ -278,7 +278,7 @@ def test_sweep_output_device(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("content", [b"my notes\nsecond line, no newline", b"a,b\n1,2\n", b"",
-                                     b"# teamgames.sweep/3 sweep=abc\n"])
+                                     b"# teamgames.sweep/4 sweep=abc\n"])
 def test_a_file_that_is_not_a_sweep_csv_is_never_touched(capsys, tmp_path, content):
     notes = tmp_path / "notes.txt"
     notes.write_bytes(content)
@@ -405,7 +405,7 @@ def test_plot_of_bad_csv_cells(capsys, tmp_path, sweep_csv, column, value):
 
 
 @pytest.mark.parametrize("content", [bytes(range(256)) * 4, b"\x89PNG\r\n\x1a\n\x00\x00",
-                                     b"# teamgames.sweep/3 sweep=" + b"0" * 64 + b"\n\x00\x00\n"])
+                                     b"# teamgames.sweep/4 sweep=" + b"0" * 64 + b"\n\x00\x00\n"])
 def test_plot_of_a_binary_csv(capsys, tmp_path, content):
     binary = tmp_path / "b.csv"
     binary.write_bytes(content)

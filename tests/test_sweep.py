@@ -47,7 +47,7 @@ def _csv_ids(path: Path) -> list[str]:
     with open(path, newline="", encoding="utf-8") as f:
         identity = f.readline()
         recs = list(csv.reader(f))
-    assert identity.startswith("# teamgames.sweep/3 sweep=")
+    assert identity.startswith("# teamgames.sweep/4 sweep=")
     assert tuple(recs[0]) == SWEEP_COLUMNS
     return [r[0] for r in recs[1:]]
 
@@ -559,14 +559,16 @@ def test_timings_are_kept_apart_and_joined_back(tmp_path):
     assert "missing" in sweep_timings(out).missing
 
 
-def test_a_file_of_the_previous_format_is_refused_and_left_alone(tmp_path):
+@pytest.mark.parametrize("version, header", [(2, b"task_id,kind,seconds,worker"),
+                                             (3, b"task_id,kind,cor_value")])
+def test_a_file_of_a_previous_format_is_refused_and_left_alone(tmp_path, version, header):
     out = tmp_path / "s.csv"
-    old = (b"# teamgames.sweep/2 sweep=" + b"0" * 64 + b"\ntask_id,kind,seconds,worker\n"
+    old = (b"# teamgames.sweep/%d sweep=" % version + b"0" * 64 + b"\n" + header + b"\n"
            b"t0,random,0.5,host:1\nt1,random,0.2,ho")
     out.write_bytes(old)
     for call in (lambda: run_sweep(_tasks(2), out, n_jobs=1, task_function=placeholder_task),
                  lambda: read_sweep(out)):
-        with pytest.raises(FormatError, match="older format.*teamgames.sweep/2") as info:
+        with pytest.raises(FormatError, match=f"older format.*teamgames.sweep/{version}") as info:
             call()
         assert "\n" not in str(info.value)
     assert out.read_bytes() == old and sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]

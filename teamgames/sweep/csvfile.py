@@ -3,7 +3,7 @@ the final order.
 
 The file starts with two header lines::
 
-    # teamgames.sweep/3 sweep=<SHA-256 of the sweep's tasks>
+    # teamgames.sweep/4 sweep=<SHA-256 of the sweep's tasks>
     task_id,kind,family,game,m,...
 
 The first names the sweep that owns the file (:func:`sweep_digest`); a different sweep is refused
@@ -56,9 +56,9 @@ SWEEP_COLUMNS: tuple[str, ...] = (
 )
 
 #: The tag of the identity line.
-FILE_FORMAT = "teamgames.sweep/3"
+FILE_FORMAT = "teamgames.sweep/4"
 
-_IDENTITY = re.compile(r"# teamgames\.sweep/3 sweep=([0-9a-f]{64})")
+_IDENTITY = re.compile(r"# teamgames\.sweep/4 sweep=([0-9a-f]{64})")
 #: The largest count a CSV cell may hold (sizes, seeds): what a configuration may give.
 _MAX_COUNT = MAX_CONFIG_INT
 _INTS = {"m", "n", "k", "states", "adversary_actions", "successors", "seed"}
@@ -99,7 +99,8 @@ class _Parsed:
 
 _TAG = f"# {FILE_FORMAT} sweep=".encode()
 #: Identity lines of earlier formats of the file, refused with their reason.
-_OLD_TAGS = {b"# teamgames.sweep/2 sweep=": "teamgames.sweep/2, whose rows hold timing columns"}
+_OLD_TAGS = {b"# teamgames.sweep/2 sweep=": "teamgames.sweep/2, whose rows hold timing columns",
+             b"# teamgames.sweep/3 sweep=": "teamgames.sweep/3, without the com_* columns"}
 
 
 def _read_checked(path: Path) -> bytes:
