@@ -100,6 +100,11 @@ def test_goofspiel_perfect_information_three_cards_both_ways():
     _goofspiel_both_ways(3)
 
 
+@pytest.mark.slow  # about 3 minutes: 653,141 tree nodes and the stochastic import, all exact
+def test_goofspiel_perfect_information_four_cards_both_ways():
+    _goofspiel_both_ways(4)
+
+
 @pytest.mark.slow
 def test_team_of_one_is_the_zero_sum_value_of_kuhn_poker():
     from open_spiel.python.algorithms import sequence_form_lp
