@@ -534,3 +534,17 @@ def test_alternating_oracle_gives_a_certified_interval_around_the_value():
         res = solve_correlated(g, oracle="alternating")
         assert res.lower - 1e-9 <= want <= res.upper + 1e-9
         assert res.status in (Status.OPTIMAL, Status.ITERATION_LIMIT)
+
+
+@pytest.mark.parametrize("adversary", [0, 2])
+def test_the_interior_point_path_certifies_the_same_exact_value(monkeypatch, adversary):
+    # the LP method changes with the size (IPM_NONZEROS); the certificate is recomputed from the
+    # plans either way, so both paths prove the same exact TMECom of Kuhn 3p (1/12 and 0)
+    import teamgames.tree.communication as communication
+
+    g = _kuhn(3, adversary)
+    simplex = solve_communication(g, exact=True)
+    monkeypatch.setattr(communication, "IPM_NONZEROS", 0)
+    ipm = solve_communication(g, exact=True)
+    assert simplex.info["lp_method"] == "highs" and ipm.info["lp_method"] == "highs-ipm"
+    assert ipm.exact == simplex.exact == (Fraction(1, 12) if adversary == 0 else 0)

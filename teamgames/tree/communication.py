@@ -42,7 +42,7 @@ from .results import TreeSolveResult
 from .sequence_form import ADVERSARY, TEAM, SequenceForm, team_as_one_form
 from .strategy import Behavioral, behavioral_from_plan, realization_plan, realization_plan_exact
 
-__all__ = ["solve_communication", "zero_sum_lp", "LPSolution", "payoff_matrix", "exact_plan",
+__all__ = ["solve_communication", "zero_sum_lp", "LPSolution", "IPM_NONZEROS", "payoff_matrix", "exact_plan",
            "DENOMINATORS"]
 
 #: The denominators tried when rounding a float plan to rationals (None: the floats' own value).
@@ -58,6 +58,16 @@ class LPSolution:
     v: NDArray[np.float64]
     y: NDArray[np.float64]
     value: float
+    method: str = "highs"
+
+
+#: Constraint-matrix nonzeros from which the sequence-form LP goes to HiGHS's interior-point method
+#: (with crossover) instead of its default (simplex). Measured on 2026-12-23 (quiet 2-core machine):
+#: goofspiel 3p with 4 hidden cards (107,042 columns, 0.39 M nonzeros) took 4.3 s by simplex and
+#: 13.4 s by interior point; Leduc poker 3p (245,258 columns, 1.41 M nonzeros) had not finished by
+#: simplex after 9.6 min and took 259 s by interior point. The certificate does not depend on the
+#: method: it is recomputed from the returned plans (:func:`_bounds`).
+IPM_NONZEROS = 1_000_000
 
 
 def zero_sum_lp(M: sp.csr_array, G: sp.csr_array, g: NDArray[np.float64], F: sp.csr_array,
@@ -76,13 +86,15 @@ def zero_sum_lp(M: sp.csr_array, G: sp.csr_array, g: NDArray[np.float64], F: sp.
     A_ub = sp.hstack([-M, F.T], format="csc")
     A_eq = sp.hstack([G, sp.csr_array((G.shape[0], nv))], format="csc")
     bounds = [(0, None)] * nz + [(None, None)] * nv
+    method = "highs-ipm" if A_ub.nnz + A_eq.nnz >= IPM_NONZEROS else "highs"
     res = linprog(c, A_ub=A_ub, b_ub=np.zeros(A_ub.shape[0]), A_eq=A_eq, b_eq=g, bounds=bounds,
-                  method="highs", options={"primal_feasibility_tolerance": 1e-10,
-                                           "dual_feasibility_tolerance": 1e-10})
+                  method=method, options={"primal_feasibility_tolerance": 1e-10,
+                                          "dual_feasibility_tolerance": 1e-10})
     if res.status != 0 or res.x is None:
         raise SolverError("sequence-form LP: HiGHS did not solve it", status=res.message)
     y = -np.asarray(res.ineqlin.marginals, dtype=np.float64)
-    return LPSolution(z=res.x[:nz], v=res.x[nz:], y=np.maximum(y, 0.0), value=float(-res.fun))
+    return LPSolution(z=res.x[:nz], v=res.x[nz:], y=np.maximum(y, 0.0), value=float(-res.fun),
+                      method=method)
 
 
 def payoff_matrix(sf: SequenceForm, row: int, col: int) -> sp.csr_array:
@@ -223,5 +235,5 @@ def solve_communication(game: TreeGame, *, tol: float = 1e-9, rtol: float = 0.0,
         method="sequence-form LP", backend="highs",
         parameters=SolveParameters(tol=tol, rtol=rtol, exact=exact), exact=proven, lower_exact=lo_q,
         upper_exact=up_q, adversary_plan_exact=y_q,
-        info={"lp_value": lp.value, "team_sequences": sf.n_sequences[TEAM],
+        info={"lp_value": lp.value, "lp_method": lp.method, "team_sequences": sf.n_sequences[TEAM],
               "adversary_sequences": sf.n_sequences[ADVERSARY], "denominator": den})
