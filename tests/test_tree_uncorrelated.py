@@ -328,3 +328,20 @@ def test_kuhn_three_players_seat_2_tme_equals_tmecor() -> None:
     res = solve_uncorrelated(g, exact=True, correlated=cor)
     com = solve_communication(g, exact=True)
     assert cor.exact == res.exact == Fraction(-1, 24) and com.exact is not None and com.exact >= cor.exact
+
+
+@pytest.mark.slow  # about 4 s: the stochastic import and E_dec, the tree import and TME
+def test_goofspiel_perfect_information_three_cards_tme_is_the_stochastic_e_dec():
+    # members who see the state gain nothing from a hidden-information solver: the tree's TME is
+    # the stochastic model's decentralized value of the same game, two algorithms on two models
+    pytest.importorskip("pyspiel")
+    import teamgames as tg
+    from teamgames.openspiel import from_openspiel
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    spec = "goofspiel(players=3,imp_info=False,num_cards=3)"
+    dec = tg.solve_decentralized(from_openspiel(spec, team=[0, 1], adversary=2))
+    tme = solve_uncorrelated(import_openspiel_tree(spec, team=[0, 1], adversary=2))
+    assert dec.status == "optimal" and tme.status == "optimal"
+    assert tme.lower <= dec.upper + 1e-9 and dec.lower <= tme.upper + 1e-9
+    assert tme.exact is not None and tme.exact == dec.lower_exact
