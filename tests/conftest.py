@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 from hypothesis import HealthCheck, settings  # noqa: E402
+from slow_cases import read_slow_cases  # noqa: E402
 
 settings.register_profile("ci", max_examples=30, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -35,3 +36,13 @@ def pytest_configure(config: pytest.Config) -> None:
     chosen = "HYPOTHESIS_PROFILE" in os.environ or config.getoption("hypothesis_profile", None)
     if not chosen and config.getoption("markexpr").strip() == "not slow":
         settings.load_profile("fast")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark ``slow`` every case listed in ``slow_cases.txt`` (measured, see its header), before
+    ``-m "not slow"`` deselects."""
+    listed = read_slow_cases()
+    for item in items:
+        if item.nodeid in listed:
+            item.add_marker(pytest.mark.slow)

@@ -160,20 +160,27 @@ def _is_type_checking(test: ast.expr) -> bool:
             or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"))
 
 
+_BODIES = ("body", "orelse", "finalbody", "handlers", "cases")
+
+
 def _walk(body: list[ast.stmt] | list[ast.AST], kind: str) -> Iterator[tuple[ast.AST, str]]:
-    """Every node under ``body`` with the kind of code it is in (module, function, type-checking)."""
-    for node in body:
-        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+    """Every statement under ``body`` with the kind of code it is in (module, function,
+    type-checking).  An import is a statement, so only statement lists are entered (bodies of
+    blocks, ``except`` handlers, ``match`` cases), never expressions: no expression holds one."""
+    stack: list[tuple[ast.AST, str]] = [(node, kind) for node in reversed(body)]
+    while stack:
+        node, here = stack.pop()
+        yield node, here
+        inner = here
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             inner = "function"
-            yield node, kind
-            yield from _walk(list(ast.iter_child_nodes(node)), inner)
         elif isinstance(node, ast.If) and _is_type_checking(node.test):
-            yield node, kind
-            yield from _walk(node.body, "function" if kind == "function" else "type-checking")
-            yield from _walk(node.orelse, kind)
-        else:
-            yield node, kind
-            yield from _walk(list(ast.iter_child_nodes(node)), kind)
+            inner = "function" if here == "function" else "type-checking"
+            stack.extend((c, here) for c in reversed(node.orelse))
+            stack.extend((c, inner) for c in reversed(node.body))
+            continue
+        for field in reversed(_BODIES):
+            stack.extend((c, inner) for c in reversed(getattr(node, field, None) or []))
 
 
 def imports_of(name: str, source: str, modules: Mapping[str, Path], *, is_package: bool) -> list[Import]:

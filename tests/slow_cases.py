@@ -1,0 +1,21 @@
+"""The measured list of cases that run only in the full suite: ``tests/slow_cases.txt``.
+
+``conftest.py`` marks each listed node id ``slow``; ``bench/fast_subset.py`` extends the list.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+SLOW_CASES = Path(__file__).resolve().parent / "slow_cases.txt"
+
+
+def read_slow_cases(path: Path = SLOW_CASES) -> set[str]:
+    """The node ids listed in ``slow_cases.txt``: one per line, ``#`` comments and the trailing
+    ``  # seconds`` note ignored."""
+    ids: set[str] = set()
+    for line in path.read_text(encoding="utf-8").splitlines():
+        node = line.rsplit("  #", 1)[0].strip() if "  #" in line else line.strip()
+        if node and not node.startswith("#"):
+            ids.add(node)
+    return ids
