@@ -42,6 +42,7 @@ TMSTAGE = "teamgames/decentralized/two_member/stage.py"
 _P = "tests/test_local_bound_press.py::"
 _R = "tests/test_local_bound_premises.py::"
 T_LOCAL = (_R + "test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
+           _R + "test_multi_member_margin_covers_the_a_priori_rounding_of_c1",
            _P + "test_kappa_case_regression", _P + "test_multi_member_bound_at_the_centre_is_at_least_f",
            _P + "test_multi_member_bound_at_the_agreement_optimum_is_at_least_its_value",
            _P + "test_multi_member_face_stage_with_a_large_charge",

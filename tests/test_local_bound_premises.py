@@ -216,3 +216,67 @@ def test_two_member_bound_at_the_centre_of_a_weakly_coupled_stage_is_at_least_f(
         built += 1
         assert cert.bound(x[None]) >= exact_inner_lower(Q, x)
     assert built >= 2
+
+
+# ---------------------------------------------------------------- the coefficient margin
+
+_U = Fraction(1, 2**53)
+
+
+def _gamma(n: int) -> Fraction:
+    """Higham's ``gamma_n = n u / (1 - n u)`` (2002, Lemma 3.1), ``u = 2^-53``."""
+    return n * _U / (1 - n * _U)
+
+
+def _weakly_coupled(rng: np.random.Generator, dims: tuple[int, int], B: int) -> tuple[np.ndarray, list]:
+    """Payoffs ``u_b(a_1) + v_b(a_2)`` in thirds plus a pair term of size 1e-2, tied at a dyadic
+    profile and normalized to [0, 1]: the pair terms ``H_0`` are small, so the gain ``c`` and the
+    multipliers' slopes ``L`` are small and the margin's other shares (the centre's normal part)
+    are far below the coefficients' own rounding."""
+    m1, m2 = dims
+    Q = (rng.integers(1, 30, size=(m1, 1, B)) + rng.integers(1, 30, size=(1, m2, B))) / 3.0
+    Q = Q + 1e-2 * rng.uniform(size=Q.shape)
+    xs = [dyadic(rng.dirichlet(np.full(m, 4.0))) for m in dims]
+    g = np.einsum("a,b,abc->c", xs[0], xs[1], Q)
+    Q = Q + (g.min() - g)
+    Q = (Q - Q.min()) / (Q.max() - Q.min())
+    return Q, xs
+
+
+@pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 4), ((3, 3), 5)])
+def test_multi_member_margin_covers_the_a_priori_rounding_of_c1(dims, B):
+    """The bound adds the float ``c_1 . delta`` where the polynomial has the exact ``c_1``
+    (``J lambda* + L^T g`` from the stored ``lambda*``, ``L`` and the exact data).  The float
+    formula rounds each entry by at most ``gamma_{m_2 + A + 1} (|J| lambda*)_r +
+    gamma_{m_1 + m_2 + A + 1} (|L|^T g)_r`` (a sum of ``m_k`` products per contraction, ``A`` per
+    product with the multipliers, one addition; Higham 2002, section 3.1), and ``|delta_i|_1 <= 2``
+    on each simplex, so the coefficient margin must be at least ``2 sum_i max_{r in i} eps_r``
+    whatever the actual rounding (here far smaller).  The exact error is checked against the
+    a-priori bound too (the derivation's own sanity)."""
+    rng = np.random.default_rng(7 * sum(dims) + B)
+    built = 0
+    for _ in range(3):
+        Q, xs_f = _weakly_coupled(rng, dims, B)
+        lb = multi_local_bound(Q, xs_f)
+        if lb is None:
+            continue
+        built += 1
+        xs = [[Fraction(float(v)) for v in x] for x in xs_f]
+        g = [_contract(Q, xs, (), b)[()] for b in range(B)]
+        cols = [b for b in range(B) if float(g[b]) <= float(min(g)) + 1e-10]
+        A, off, D = len(cols), lb.offsets, sum(dims)
+        assert A == lb.lam.size
+        lam, L = _fr(lb.lam), _fr(lb.L)
+        J = np.zeros((lb.centre.size, A), dtype=object)
+        for k, b in enumerate(cols):
+            for i in range(2):
+                J[off[i]:off[i + 1], k] = _contract(Q, xs, (i,), b)
+        gc = np.array([g[b] for b in cols], dtype=object)
+        c1 = J @ lam + L.T @ gc
+        absL = np.vectorize(abs, otypes=[object])(L)
+        err = np.concatenate([_gamma(dims[1 - i] + A + 1) * (J[off[i]:off[i + 1]] @ lam) for i in range(2)])
+        err = err + _gamma(D + A + 1) * (absL.T @ gc)
+        assert all(abs(Fraction(float(a)) - b) <= e for a, b, e in zip(lb.c1, c1, err, strict=True))
+        need = 2 * sum(max(err[off[i]:off[i + 1]]) for i in range(2))
+        assert Fraction(lb.margin) >= need
+    assert built >= 2
