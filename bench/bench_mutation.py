@@ -46,6 +46,7 @@ T_LOCAL = (_R + "test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2
            _P + "test_kappa_case_regression", _P + "test_multi_member_bound_at_the_centre_is_at_least_f",
            _P + "test_multi_member_bound_at_the_agreement_optimum_is_at_least_its_value",
            _P + "test_multi_member_face_stage_with_a_large_charge",
+           _P + "test_multi_member_face_charge_pins_the_centre_mass_on_unplayed_actions",
            "tests/test_local_bound.py::test_at_single_points_the_bound_dominates_the_polynomial_it_bounds",
            "tests/test_local_bound.py::test_the_bound_closes_a_window_around_the_agreement_optimum",
            _P + "test_multi_member_bound_dominates_f_at_its_local_maxima")

@@ -271,3 +271,64 @@ def test_multi_member_face_stage_with_a_large_charge():
         return float(payoff_vector(Q, pts).min()) - b if np.isfinite(b) else -np.inf
 
     assert maximize_excess(excess, 2, rng, radii=(1e-5, 1e-4, 1e-3, 1e-2), starts=3) <= 1e-15
+
+
+def _face_fix_stage() -> tuple[np.ndarray, list[np.ndarray]]:
+    """Member 0 plays ``(1/2, 1/2 - eta, eta)`` (``eta = 2^-30``, below the support threshold 1e-9),
+    member 1 ``(1/2, 1/2)``; ``Q_0 = 1/2 + P`` with ``P = h [[1, -1], [-1, 1]]`` on the support
+    (``h = 2^-22``) and ``P(2, .) = (w, -w)`` (``w = 15/32``), ``Q_1 = Q_0 - d(a_0) - k(a_1)`` with
+    ``d = (7/16, -7/16, 0)`` and ``k = (2^-7, -2^-7) - (7/16) eta``: every entry is a dyadic float
+    and the two adversary actions tie exactly at the centre (``d . x_0 + k . x_1 = 0``)."""
+    eta, h, w, dd, k = 2.0**-30, 2.0**-22, 15 / 32, 7 / 16, 2.0**-7
+    P = np.zeros((3, 2))
+    P[:2, :2] = h * np.array([[1, -1], [-1, 1]])
+    P[2] = (w, -w)
+    Q0 = 0.5 + P
+    D = np.array([dd, -dd, 0.0])[:, None] + np.array([k - dd * eta, -k - dd * eta])[None, :]
+    return np.stack([Q0, Q0 - D], axis=-1), [np.array([0.5, 0.5 - eta, eta]), np.array([0.5, 0.5])]
+
+
+def test_multi_member_face_charge_pins_the_centre_mass_on_unplayed_actions():
+    """The stage where the face charge must count the centre's own mass on the unplayed action
+    (``|delta_a| <= x_a + x*_a``, commit 0cd1af3; the old charge, ``beta`` times the normal slack
+    only, leaves the bound 5.9e-12 below the exact ``f`` here).
+
+    Derivation.  ``g_0 - g_1 = d . x_0 + k . x_1`` is affine, so on the plane ``d . x_0 + k . x_1
+    = 0`` both actions pay the same, ``f = g_0`` there, and ``lambda(x) = lambda*`` (``L delta``
+    is a multiple of ``d . delta_0 + k . delta_1``).  The points ``x_0 = (1/2 + eta/2 + s_0,
+    1/2 - eta/2 - s_0, 0)``, ``x_1 = (1/2 + s_1, 1/2 - s_1)`` with ``s_0 = -(k / d) s_1`` lie on it
+    and empty the unplayed action: ``delta = t + e`` with ``t`` on the face and ``e`` the mass
+    ``eta`` moved onto the support.  The pair term of ``f`` along them is ``delta_0^T P delta_1 =
+    -4 h (k / d) s_1^2 - 2 eta w s_1``: the face's curvature is tiny (``mu ~ -7e-10``), so for
+    ``s_1 ~ -1e-2`` the cross term ``2 eta w |s_1|`` between ``t`` and ``e`` (about 1e-11) is what
+    the face charge has to pay, and the coefficient margin (8.4e-13) cannot.  Nelder-Mead
+    maximizes ``f - bound`` over the face's two directions from the best point of a scan of that
+    path; the maximizer is re-checked with the exact ``f``."""
+    Q, xs = _face_fix_stage()
+    lb = multi_local_bound(Q, xs)
+    assert lb is not None and list(lb.off_support) == [False, False, True, False, False]
+    assert exact_f(Q, xs) == Fraction(1, 2)
+    eta, ratio = 2.0**-30, 2.0**-7 / (7 / 16)
+
+    def point(z):
+        x0 = np.array([0.5 + eta / 2 + z[0], 0.5 - eta / 2 - z[0], 0.0])
+        x1 = np.array([0.5 + z[1], 0.5 - z[1]])
+        return None if min(x0.min(), x1.min()) < 0 else [x0, x1]
+
+    def excess(z):
+        x = point(z)
+        if x is None:
+            return -np.inf
+        b = lb.bound(x, x)
+        return float(payoff_vector(Q, x).min()) - b if np.isfinite(b) else -np.inf
+
+    path = [np.array([-ratio * s, s]) for s in -np.geomspace(1e-4, 0.1, 60)]
+    z0 = max(path, key=excess)
+    from scipy.optimize import minimize
+
+    res = minimize(lambda z: -excess(z), z0, method="Nelder-Mead",
+                   options={"xatol": 1e-9, "fatol": 1e-18, "maxiter": 200,
+                            "initial_simplex": z0 + np.array([[0, 0], [1e-4, 0], [0, 1e-3]])})
+    for z in (z0, res.x):
+        x = [dyadic(v) for v in point(z)]
+        assert lb.bound(x, x) >= exact_f(Q, x)
