@@ -52,6 +52,7 @@ T_LOCAL = (_R + "test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2
            _P + "test_multi_member_bound_dominates_f_at_its_local_maxima")
 T_TWO = (_R + "test_two_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
          _R + "test_two_member_face_bound_off_the_face_is_at_least_the_closed_form",
+         _R + "test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face",
          _R + "test_two_member_bound_at_the_centre_of_a_weakly_coupled_stage_is_at_least_f",
          _P + "test_tm_case1_regression", _P + "test_two_member_bound_at_the_centre_is_at_least_f",
          "tests/test_two_member_local.py::test_local_bound_is_tight_at_an_interior_optimum",

@@ -280,3 +280,43 @@ def test_multi_member_margin_covers_the_a_priori_rounding_of_c1(dims, B):
         need = 2 * sum(max(err[off[i]:off[i + 1]]) for i in range(2))
         assert Fraction(lb.margin) >= need
     assert built >= 2
+
+
+def _exact_c1(Q: np.ndarray, cert) -> np.ndarray:
+    """``c_1[a_2, i] = sum_b lambda*_b Q_b[i, a_2] + sum_b (x*^T Q_b)_{a_2} L_b[i]`` exactly, from the
+    stored ``lambda*`` and ``L``."""
+    x, lam, L, Qf = _fr(cert.centre), _fr(cert.lam), _fr(cert.L), _fr(Q)
+    ell = np.einsum("a,acb->cb", x, Qf)                      # (m2, B)
+    return np.einsum("acb,b->ca", Qf, lam) + ell @ L
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face(k):
+    """The face refinement rests on ``c_1 . delta_perp <= -gamma sigma + (terms in zeta)``, i.e.
+    ``gamma <= min_{i in N} (mean_S c_1 - c_1(i))`` for the exact ``c_1`` of the polynomial (from
+    the stored multipliers): ``gamma`` above the exact rate claims that ``p`` falls faster off the
+    face than it does.  Checked on the face stage of :func:`_face_stage` (the closed-form rate of
+    ``f`` is 1/8) and on random stages whose third action is dominated at the face's optimum."""
+    if k == 0:
+        Q, centre = _face_stage(), np.array([0.5, 0.5, 0.0])
+    else:
+        rng = np.random.default_rng(40 + k)
+        while True:
+            Q = rng.uniform(size=(3, 2, 2))
+            Q[2] *= 0.5
+            grid = [dyadic(np.array([t, 1 - t, 0.0])) for t in np.linspace(0.02, 0.98, 49)]
+            centre = max(grid, key=lambda x: inner_value(Q, x)[0])
+            _, y, lam = inner_value(Q, centre)
+            cert = local_bound(Q, centre, y, lam)
+            if cert is not None and cert.face is not None and (cert.face.gamma > 1e-3).all():
+                break
+    _, y, lam = inner_value(Q, centre)
+    cert = local_bound(Q, centre, y, lam)
+    assert cert is not None and cert.face is not None
+    c1 = _exact_c1(Q, cert)
+    N, S = cert.face.N, ~cert.face.N
+    for a in range(Q.shape[1]):
+        cbar = sum(c1[a, S], Fraction(0)) / int(S.sum())
+        rate = min(cbar - c1[a, i] for i in np.flatnonzero(N))
+        assert Fraction(float(cert.face.gamma[a])) <= rate
+        assert k > 0 or rate > 0                               # the paper stage falls off its face
