@@ -14,6 +14,8 @@ unmutated copy must pass the same tests first.  Prints a table and writes JSON t
 ``bench/results/mutation.json``.
 
     python bench/bench_mutation.py [--only ID ...] [--cap SECONDS]
+
+The last lines printed are the Markdown table of ``docs/benchmarks.md``.
 """
 
 from __future__ import annotations
@@ -163,6 +165,18 @@ def _run(dst: Path, tests: tuple[str, ...], cap: float) -> tuple[str, float, str
     return ("passed" if out.returncode == 0 else "failed"), time.perf_counter() - t0, (failed[0] if failed else tail)
 
 
+def _markdown(rows: list[dict]) -> str:
+    """The table of ``docs/benchmarks.md`` (the first failing test cut to 72 characters)."""
+    out = ["| mutant | module | kind | caught | first failing test | s |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        by = r["by"].removeprefix("tests/").replace("::", " ").split("[")[0]
+        by = by[:72] + "..." if len(by) > 72 else by
+        caught = "yes" if r["caught"] else f"no ({r['status']})"
+        out.append(f"| {r['id']} | {r['module'].removeprefix('teamgames/')} | {r['kind']} | {caught} | {by} "
+                   f"| {r['seconds']} |")
+    return "\n".join(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", help="mutant ids to run (default: all)")
@@ -202,6 +216,7 @@ def main() -> None:
     Path(args.output).write_text(json.dumps({"mutants": rows, "summary": summary}, indent=1) + "\n")
     print(f"weakening mutants caught: {summary['weakening_caught']} / {summary['weakening']}; "
           f"loosening, sound (not required): {summary['loosening']}, {summary['sound']}")
+    print(_markdown(rows))
     if summary["weakening_caught"] < summary["weakening"]:
         raise SystemExit(1)
 

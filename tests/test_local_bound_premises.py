@@ -243,7 +243,8 @@ def _weakly_coupled(rng: np.random.Generator, dims: tuple[int, int], B: int) -> 
     return Q, xs
 
 
-@pytest.mark.parametrize("dims,B", [((2, 2), 3), ((2, 3), 4), ((3, 3), 5)])
+@pytest.mark.parametrize("dims,B", [((2, 2), 3)] + [pytest.param(*d, marks=pytest.mark.slow)
+                                                  for d in (((2, 3), 4), ((3, 3), 5))])
 def test_multi_member_margin_covers_the_a_priori_rounding_of_c1(dims, B):
     """The bound adds the float ``c_1 . delta`` where the polynomial has the exact ``c_1``
     (``J lambda* + L^T g`` from the stored ``lambda*``, ``L`` and the exact data).  The float
@@ -290,7 +291,7 @@ def _exact_c1(Q: np.ndarray, cert) -> np.ndarray:
     return np.einsum("acb,b->ca", Qf, lam) + ell @ L
 
 
-@pytest.mark.parametrize("k", range(3))
+@pytest.mark.parametrize("k", [0] + [pytest.param(k, marks=pytest.mark.slow) for k in (1, 2)])
 def test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face(k):
     """The face refinement rests on ``c_1 . delta_perp <= -gamma sigma + (terms in zeta)``, i.e.
     ``gamma <= min_{i in N} (mean_S c_1 - c_1(i))`` for the exact ``c_1`` of the polynomial (from
