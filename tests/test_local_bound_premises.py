@@ -302,7 +302,7 @@ def test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face(k):
         Q, centre = _face_stage(), np.array([0.5, 0.5, 0.0])
     else:
         rng = np.random.default_rng(40 + k)
-        while True:
+        for _ in range(20):
             Q = rng.uniform(size=(3, 2, 2))
             Q[2] *= 0.5
             grid = [dyadic(np.array([t, 1 - t, 0.0])) for t in np.linspace(0.02, 0.98, 49)]
@@ -311,6 +311,8 @@ def test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face(k):
             cert = local_bound(Q, centre, y, lam)
             if cert is not None and cert.face is not None and (cert.face.gamma > 1e-3).all():
                 break
+        else:
+            pytest.fail("no stage with a face and a positive rate in 20 draws")
     _, y, lam = inner_value(Q, centre)
     cert = local_bound(Q, centre, y, lam)
     assert cert is not None and cert.face is not None

@@ -26,6 +26,7 @@ from local_press import (
     tangent_basis,
     tied_stage,
 )
+from scipy.optimize import minimize
 
 from teamgames.decentralized.local import multi_local_bound
 from teamgames.decentralized.payoff import payoff_vector
@@ -324,8 +325,6 @@ def test_multi_member_face_charge_pins_the_centre_mass_on_unplayed_actions():
 
     path = [np.array([-ratio * s, s]) for s in -np.geomspace(1e-4, 0.1, 60)]
     z0 = max(path, key=excess)
-    from scipy.optimize import minimize
-
     res = minimize(lambda z: -excess(z), z0, method="Nelder-Mead",
                    options={"xatol": 1e-9, "fatol": 1e-18, "maxiter": 200,
                             "initial_simplex": z0 + np.array([[0, 0], [1e-4, 0], [0, 1e-3]])})
