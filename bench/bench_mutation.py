@@ -14,6 +14,8 @@ unmutated copy must pass the same tests first.  Prints a table and writes JSON t
 ``bench/results/mutation.json``.
 
     python bench/bench_mutation.py [--only ID ...] [--cap SECONDS]
+
+The last lines printed are the Markdown table of ``docs/benchmarks.md``.
 """
 
 from __future__ import annotations
@@ -42,14 +44,17 @@ TMSTAGE = "teamgames/decentralized/two_member/stage.py"
 _P = "tests/test_local_bound_press.py::"
 _R = "tests/test_local_bound_premises.py::"
 T_LOCAL = (_R + "test_multi_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
+           _R + "test_multi_member_margin_covers_the_a_priori_rounding_of_c1",
            _P + "test_kappa_case_regression", _P + "test_multi_member_bound_at_the_centre_is_at_least_f",
            _P + "test_multi_member_bound_at_the_agreement_optimum_is_at_least_its_value",
            _P + "test_multi_member_face_stage_with_a_large_charge",
+           _P + "test_multi_member_face_charge_pins_the_centre_mass_on_unplayed_actions",
            "tests/test_local_bound.py::test_at_single_points_the_bound_dominates_the_polynomial_it_bounds",
            "tests/test_local_bound.py::test_the_bound_closes_a_window_around_the_agreement_optimum",
            _P + "test_multi_member_bound_dominates_f_at_its_local_maxima")
 T_TWO = (_R + "test_two_member_mu_is_above_the_exact_rayleigh_quotient_of_c2",
          _R + "test_two_member_face_bound_off_the_face_is_at_least_the_closed_form",
+         _R + "test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face",
          _R + "test_two_member_bound_at_the_centre_of_a_weakly_coupled_stage_is_at_least_f",
          _P + "test_tm_case1_regression", _P + "test_two_member_bound_at_the_centre_is_at_least_f",
          "tests/test_two_member_local.py::test_local_bound_is_tight_at_an_interior_optimum",
@@ -160,6 +165,18 @@ def _run(dst: Path, tests: tuple[str, ...], cap: float) -> tuple[str, float, str
     return ("passed" if out.returncode == 0 else "failed"), time.perf_counter() - t0, (failed[0] if failed else tail)
 
 
+def _markdown(rows: list[dict]) -> str:
+    """The table of ``docs/benchmarks.md`` (the first failing test cut to 72 characters)."""
+    out = ["| mutant | module | kind | caught | first failing test | s |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        by = r["by"].removeprefix("tests/").replace("::", " ").split("[")[0]
+        by = by[:72] + "..." if len(by) > 72 else by
+        caught = "yes" if r["caught"] else f"no ({r['status']})"
+        out.append(f"| {r['id']} | {r['module'].removeprefix('teamgames/')} | {r['kind']} | {caught} | {by} "
+                   f"| {r['seconds']} |")
+    return "\n".join(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", help="mutant ids to run (default: all)")
@@ -199,6 +216,7 @@ def main() -> None:
     Path(args.output).write_text(json.dumps({"mutants": rows, "summary": summary}, indent=1) + "\n")
     print(f"weakening mutants caught: {summary['weakening_caught']} / {summary['weakening']}; "
           f"loosening, sound (not required): {summary['loosening']}, {summary['sound']}")
+    print(_markdown(rows))
     if summary["weakening_caught"] < summary["weakening"]:
         raise SystemExit(1)
 

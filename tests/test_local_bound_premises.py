@@ -216,3 +216,110 @@ def test_two_member_bound_at_the_centre_of_a_weakly_coupled_stage_is_at_least_f(
         built += 1
         assert cert.bound(x[None]) >= exact_inner_lower(Q, x)
     assert built >= 2
+
+
+# ---------------------------------------------------------------- the coefficient margin
+
+_U = Fraction(1, 2**53)
+
+
+def _gamma(n: int) -> Fraction:
+    """Higham's ``gamma_n = n u / (1 - n u)`` (2002, Lemma 3.1), ``u = 2^-53``."""
+    return n * _U / (1 - n * _U)
+
+
+def _weakly_coupled(rng: np.random.Generator, dims: tuple[int, int], B: int) -> tuple[np.ndarray, list]:
+    """Payoffs ``u_b(a_1) + v_b(a_2)`` in thirds plus a pair term of size 1e-2, tied at a dyadic
+    profile and normalized to [0, 1]: the pair terms ``H_0`` are small, so the gain ``c`` and the
+    multipliers' slopes ``L`` are small and the margin's other shares (the centre's normal part)
+    are far below the coefficients' own rounding."""
+    m1, m2 = dims
+    Q = (rng.integers(1, 30, size=(m1, 1, B)) + rng.integers(1, 30, size=(1, m2, B))) / 3.0
+    Q = Q + 1e-2 * rng.uniform(size=Q.shape)
+    xs = [dyadic(rng.dirichlet(np.full(m, 4.0))) for m in dims]
+    g = np.einsum("a,b,abc->c", xs[0], xs[1], Q)
+    Q = Q + (g.min() - g)
+    Q = (Q - Q.min()) / (Q.max() - Q.min())
+    return Q, xs
+
+
+@pytest.mark.parametrize("dims,B", [((2, 2), 3)] + [pytest.param(*d, marks=pytest.mark.slow)
+                                                  for d in (((2, 3), 4), ((3, 3), 5))])
+def test_multi_member_margin_covers_the_a_priori_rounding_of_c1(dims, B):
+    """The bound adds the float ``c_1 . delta`` where the polynomial has the exact ``c_1``
+    (``J lambda* + L^T g`` from the stored ``lambda*``, ``L`` and the exact data).  The float
+    formula rounds each entry by at most ``gamma_{m_2 + A + 1} (|J| lambda*)_r +
+    gamma_{m_1 + m_2 + A + 1} (|L|^T g)_r`` (a sum of ``m_k`` products per contraction, ``A`` per
+    product with the multipliers, one addition; Higham 2002, section 3.1), and ``|delta_i|_1 <= 2``
+    on each simplex, so the coefficient margin must be at least ``2 sum_i max_{r in i} eps_r``
+    whatever the actual rounding (here far smaller).  The exact error is checked against the
+    a-priori bound too (the derivation's own sanity)."""
+    rng = np.random.default_rng(7 * sum(dims) + B)
+    built = 0
+    for _ in range(3):
+        Q, xs_f = _weakly_coupled(rng, dims, B)
+        lb = multi_local_bound(Q, xs_f)
+        if lb is None:
+            continue
+        built += 1
+        xs = [[Fraction(float(v)) for v in x] for x in xs_f]
+        g = [_contract(Q, xs, (), b)[()] for b in range(B)]
+        cols = [b for b in range(B) if float(g[b]) <= float(min(g)) + 1e-10]
+        A, off, D = len(cols), lb.offsets, sum(dims)
+        assert A == lb.lam.size
+        lam, L = _fr(lb.lam), _fr(lb.L)
+        J = np.zeros((lb.centre.size, A), dtype=object)
+        for k, b in enumerate(cols):
+            for i in range(2):
+                J[off[i]:off[i + 1], k] = _contract(Q, xs, (i,), b)
+        gc = np.array([g[b] for b in cols], dtype=object)
+        c1 = J @ lam + L.T @ gc
+        absL = np.vectorize(abs, otypes=[object])(L)
+        err = np.concatenate([_gamma(dims[1 - i] + A + 1) * (J[off[i]:off[i + 1]] @ lam) for i in range(2)])
+        err = err + _gamma(D + A + 1) * (absL.T @ gc)
+        assert all(abs(Fraction(float(a)) - b) <= e for a, b, e in zip(lb.c1, c1, err, strict=True))
+        need = 2 * sum(max(err[off[i]:off[i + 1]]) for i in range(2))
+        assert Fraction(lb.margin) >= need
+    assert built >= 2
+
+
+def _exact_c1(Q: np.ndarray, cert) -> np.ndarray:
+    """``c_1[a_2, i] = sum_b lambda*_b Q_b[i, a_2] + sum_b (x*^T Q_b)_{a_2} L_b[i]`` exactly, from the
+    stored ``lambda*`` and ``L``."""
+    x, lam, L, Qf = _fr(cert.centre), _fr(cert.lam), _fr(cert.L), _fr(Q)
+    ell = np.einsum("a,acb->cb", x, Qf)                      # (m2, B)
+    return np.einsum("acb,b->ca", Qf, lam) + ell @ L
+
+
+@pytest.mark.parametrize("k", [0] + [pytest.param(k, marks=pytest.mark.slow) for k in (1, 2)])
+def test_two_member_face_rate_is_at_most_the_exact_rate_off_the_face(k):
+    """The face refinement rests on ``c_1 . delta_perp <= -gamma sigma + (terms in zeta)``, i.e.
+    ``gamma <= min_{i in N} (mean_S c_1 - c_1(i))`` for the exact ``c_1`` of the polynomial (from
+    the stored multipliers): ``gamma`` above the exact rate claims that ``p`` falls faster off the
+    face than it does.  Checked on the face stage of :func:`_face_stage` (the closed-form rate of
+    ``f`` is 1/8) and on random stages whose third action is dominated at the face's optimum."""
+    if k == 0:
+        Q, centre = _face_stage(), np.array([0.5, 0.5, 0.0])
+    else:
+        rng = np.random.default_rng(40 + k)
+        for _ in range(20):
+            Q = rng.uniform(size=(3, 2, 2))
+            Q[2] *= 0.5
+            grid = [dyadic(np.array([t, 1 - t, 0.0])) for t in np.linspace(0.02, 0.98, 49)]
+            centre = max(grid, key=lambda x: inner_value(Q, x)[0])
+            _, y, lam = inner_value(Q, centre)
+            cert = local_bound(Q, centre, y, lam)
+            if cert is not None and cert.face is not None and (cert.face.gamma > 1e-3).all():
+                break
+        else:
+            pytest.fail("no stage with a face and a positive rate in 20 draws")
+    _, y, lam = inner_value(Q, centre)
+    cert = local_bound(Q, centre, y, lam)
+    assert cert is not None and cert.face is not None
+    c1 = _exact_c1(Q, cert)
+    N, S = cert.face.N, ~cert.face.N
+    for a in range(Q.shape[1]):
+        cbar = sum(c1[a, S], Fraction(0)) / int(S.sum())
+        rate = min(cbar - c1[a, i] for i in np.flatnonzero(N))
+        assert Fraction(float(cert.face.gamma[a])) <= rate
+        assert k > 0 or rate > 0                               # the paper stage falls off its face
