@@ -59,7 +59,8 @@ from .errors import (
     shorten_value,
 )
 from .game import MAX_JOINT_ROWS, TeamGame
-from .openspiel_enumerate import Enumerator, layout, state_line
+from .openspiel_enumerate import Enumerator, state_line
+from .openspiel_layout import layout
 
 __all__ = ["OpenSpielImport", "from_openspiel", "import_openspiel", "spec_files", "MAX_IMPORT_STATES"]
 

@@ -63,6 +63,7 @@ LAYER_OF: dict[str, str] = {
     # importers of outside games (optional extras): the model never imports them (docs/explanation/architecture.md)
     "teamgames.openspiel": "importers",
     "teamgames.openspiel_enumerate": "importers",
+    "teamgames.openspiel_layout": "importers",
     "teamgames.openspiel_tree": "importers",
     "teamgames.gambit": "importers",
     # results: the certified result and stage-solution types the solvers return
