@@ -24,6 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 import operator
+from array import array
 from fractions import Fraction
 from typing import Any
 
@@ -77,9 +78,11 @@ class Enumerator:
     sizes
         The number of profiles of each node (the product of its agents' legal counts, at least 1
         each); node ``s``'s profiles are numbered ``sum(sizes[:s]) ..`` in agents-order radix.
+    shape_of, shapes
+        Each node's shape code, and per code ``(simultaneous, legal counts per agent)``.
     outcomes
-        ``(profile, next node or -1, path code, return code)`` per outcome, each profile's together
-        in OpenSpiel's order.
+        Flat ``int64`` quadruples ``(profile, next node or -1, path code, return code)``, one per
+        outcome, each profile's together in OpenSpiel's order.
     initial
         ``(node, path code)`` per outcome of the initial chance.
     paths, returns
@@ -96,7 +99,6 @@ class Enumerator:
         self.game = game
         self.where = str(game)
         self.memory_limit = memory_limit
-        self._memory = DEFAULT_MEMORY_LIMIT if memory_limit is None else int(memory_limit)
         self.exact = True
         self.agents = agents
         self.team = agents[:-1]
@@ -107,15 +109,21 @@ class Enumerator:
         self.legal: list[tuple[tuple[int, ...], ...]] = []
         self.counts = [1] * len(agents)
         self.sizes: list[int] = []
+        self.shape_of = array("q")
+        self.shapes: list[tuple[bool, tuple[int, ...]]] = []
         self.base: list[int] = []
-        self.outcomes: list[tuple[int, int, int, int]] = []
+        self.outcomes = array("q")
         self.initial: list[tuple[int, int]] = []
         self.paths: list[tuple[float, ...]] = [()]
         self.returns: list[tuple[float, ...]] = []
         self._path_code: dict[tuple[float, ...], int] = {(): 0}
         self._return_code: dict[tuple[float, ...], int] = {}
-        self._positions: dict[tuple[bool, tuple[int, ...]], list[int]] = {}
+        self._shape_code: dict[tuple[bool, tuple[int, ...]], int] = {}
+        self._radix: list[list[int]] = []  # per shape code
+        self._rows_allowed: dict[bool, int] = {}  # per exactness: the most rows the limits allow
         self._n_profiles = 0
+        pos_of = {p: i for i, p in enumerate(agents)}
+        self._by_player = [pos_of[p] for p in range(self.n)]
         team = self.team
         pick = operator.itemgetter(*team)
         #: the team's returns, as a tuple, from OpenSpiel's list of every player's
@@ -124,9 +132,9 @@ class Enumerator:
     # ------------------------------------------------------------------ the walk
     def run(self) -> "Enumerator":
         """Walk every reachable decision node (breadth first; the node list grows as it is walked)."""
-        found: list[tuple[int, int, int, int]] = []
+        found = array("q")
         self.reach(self.game.new_initial_state(), (), -1, found)
-        self.initial = [(t, pc) for _, t, pc, _ in found]
+        self.initial = [(found[i + 1], found[i + 2]) for i in range(0, len(found), 4)]
         if any(t < 0 for t, _ in self.initial):
             raise GameValidationError(f"openspiel: {self.where} can end before anyone moves")
         s = 0
@@ -135,8 +143,7 @@ class Enumerator:
             s += 1
         return self
 
-    def reach(self, state: Any, probs: tuple[float, ...], g: int,
-              out: list[tuple[int, int, int, int]]) -> None:
+    def reach(self, state: Any, probs: tuple[float, ...], g: int, out: "array[int]") -> None:
         """Append to ``out`` the outcomes of profile ``g`` reached from ``state`` through chance."""
         if state.is_chance_node():
             for a, p in state.chance_outcomes():
@@ -156,7 +163,7 @@ class Enumerator:
             t = self.index.get(k, -1)
             if t < 0:
                 t = self._add(state, k, rc)
-        out.append((g, t, pc, rc))
+        out.extend((g, t, pc, rc))
 
     def _new(self, numbers: tuple[float, ...], codes: dict[tuple[float, ...], int],
              table: list[tuple[float, ...]], what: str) -> int:
@@ -170,77 +177,106 @@ class Enumerator:
 
     def _add(self, state: Any, k: tuple[str, int], rc: int) -> int:
         """Add a decision node (with the size checks); ``rc`` codes the team's returns there."""
-        if len(self.states) >= self.max_states:
+        n = len(self.states)
+        if n >= self.max_states:
             raise ResourceLimitError(
                 f"openspiel: {self.where} has more than {self.max_states} reachable states "
                 f"(max_states); choose smaller parameters")
-        if state.is_simultaneous_node():
-            legal = tuple(tuple(state.legal_actions(p)) for p in self.agents)
-            empty = [p for p, acts in zip(self.agents, legal, strict=True) if not acts]
+        simultaneous = bool(state.is_simultaneous_node())
+        if simultaneous:
+            legal = tuple([tuple(state.legal_actions(p)) for p in self.agents])
+            ok = all(legal)
         else:
             mover = state.current_player()
-            legal = tuple(tuple(state.legal_actions(p)) if p == mover else () for p in self.agents)
-            empty = [] if any(legal) else [mover]
-        if empty:
+            legal = tuple([tuple(state.legal_actions(p)) if p == mover else () for p in self.agents])
+            ok = any(legal)
+        if not ok:
+            empty = [p for p, acts in zip(self.agents, legal, strict=True) if not acts]
             raise GameValidationError(
-                f"openspiel: {self.where}: player {empty[0]} has no legal action in the non-terminal "
-                f"state {printable(state_line(k[0]))[:60]!r}")
-        counts = self.counts
-        for i, acts in enumerate(legal):
-            if len(acts) > counts[i]:
-                counts[i] = len(acts)
-        profiles = math.prod(counts)
-        rows = (len(self.states) + 1) * profiles
-        # the game built from them needs at least this much (no transition entry counted)
-        need = game_bytes(rows=rows, entries=0, exact=self.exact)
-        if rows > MAX_JOINT_ROWS or need > self._memory:
-            detail = (f"openspiel: {self.where}: at least {len(self.states) + 1} states x "
-                      f"{profiles} action profiles")
-            if rows > MAX_JOINT_ROWS:
-                raise ResourceLimitError(f"{detail}, more than the limit of {MAX_JOINT_ROWS} rows; "
-                                         f"choose smaller parameters")
-            check_memory(need, limit=self.memory_limit, what=detail)
-        s = self.index[k] = len(self.states)
+                f"openspiel: {self.where}: player {empty[0] if simultaneous else mover} has no legal "
+                f"action in the non-terminal state {printable(state_line(k[0]))[:60]!r}")
+        key = (simultaneous, tuple([len(acts) for acts in legal]))
+        shape = self._shape_code.get(key)
+        if shape is None:
+            shape = self._new_shape(key)
+        rows = (n + 1) * math.prod(self.counts)
+        allowed = self._rows_allowed.get(self.exact)
+        if allowed is None:
+            allowed = self._rows_allowed[self.exact] = self._most_rows(self.exact)
+        if rows > allowed:
+            self._refuse(n + 1)
+        self.index[k] = n
         self.states.append(state)
         self.legal.append(legal)
         self.base.append(rc)
-        return s
+        self.shape_of.append(shape)
+        self.sizes.append(len(self._radix[shape]))
+        return n
 
-    def _radix(self, simultaneous: bool, legal: tuple[tuple[int, ...], ...]) -> list[int]:
-        """The agents-order radix position of each profile, in the order the walk applies them
-        (OpenSpiel's player order, the order that numbers the new nodes)."""
-        key = (simultaneous, tuple(len(acts) for acts in legal))
-        pos = self._positions.get(key)
-        if pos is None:
-            ks = [max(1, n) for n in key[1]]
-            strides = [math.prod(ks[i + 1:]) for i in range(len(ks))]
-            if simultaneous:
-                pos_of = {p: i for i, p in enumerate(self.agents)}
-                offsets = [[a * strides[pos_of[p]] for a in range(key[1][pos_of[p]])]
-                           for p in range(self.n)]
-                pos = [sum(offs) for offs in itertools.product(*offsets)]
-            else:
-                i = next(i for i, n in enumerate(key[1]) if n)
-                pos = [a * strides[i] for a in range(key[1][i])]
-            self._positions[key] = pos
-        return pos
+    def _most_rows(self, exact: bool) -> int:
+        """The most rows (states x profiles) within :data:`MAX_JOINT_ROWS` and the memory limit
+        (the memory estimate grows with the rows)."""
+        limit = DEFAULT_MEMORY_LIMIT if self.memory_limit is None else int(self.memory_limit)
+
+        def fits(rows: int) -> bool:
+            return game_bytes(rows=rows, entries=0, exact=exact) <= limit
+
+        if fits(MAX_JOINT_ROWS):
+            return MAX_JOINT_ROWS
+        lo, hi = 0, MAX_JOINT_ROWS  # fits(lo), not fits(hi)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return lo
+
+    def _refuse(self, states: int) -> None:
+        """Raise the size refusal of ``states`` states with the current action counts."""
+        profiles = math.prod(self.counts)
+        rows = states * profiles
+        detail = f"openspiel: {self.where}: at least {states} states x {profiles} action profiles"
+        if rows > MAX_JOINT_ROWS:
+            raise ResourceLimitError(f"{detail}, more than the limit of {MAX_JOINT_ROWS} rows; "
+                                     f"choose smaller parameters")
+        # the game built from them needs at least this much (no transition entry counted)
+        check_memory(game_bytes(rows=rows, entries=0, exact=self.exact), limit=self.memory_limit,
+                     what=detail)
+        raise AssertionError("the size limits refuse less than _most_rows says")
+
+    def _new_shape(self, key: tuple[bool, tuple[int, ...]]) -> int:
+        """Code a new node shape: raise the action counts, and record the agents-order radix
+        position of each of its profiles in the order the walk applies them (OpenSpiel's player
+        order, the order that numbers the new nodes)."""
+        simultaneous, lens = key
+        for i, m in enumerate(lens):
+            if m > self.counts[i]:
+                self.counts[i] = m
+        ks = [max(1, m) for m in lens]
+        strides = [math.prod(ks[i + 1:]) for i in range(len(ks))]
+        if simultaneous:
+            offsets = [[a * strides[i] for a in range(lens[i])] for i in self._by_player]
+            radix = [sum(offs) for offs in itertools.product(*offsets)]
+        else:
+            i = next(i for i, m in enumerate(lens) if m)
+            radix = [a * strides[i] for a in range(lens[i])]
+        code = self._shape_code[key] = len(self.shapes)
+        self.shapes.append(key)
+        self._radix.append(radix)
+        return code
 
     def _expand(self, s: int) -> None:
         """Record the outcomes of every profile of node ``s``."""
-        state, legal = self.states[s], self.legal[s]
+        state, legal, shape = self.states[s], self.legal[s], self.shape_of[s]
+        radix = self._radix[shape]
         g0 = self._n_profiles
-        self._n_profiles += math.prod(max(1, len(acts)) for acts in legal)
-        self.sizes.append(self._n_profiles - g0)
+        self._n_profiles += len(radix)
         reach, out = self.reach, self.outcomes
-        if state.is_simultaneous_node():
-            pos_of = {p: i for i, p in enumerate(self.agents)}
-            by_player = [legal[pos_of[p]] for p in range(self.n)]
-            for acts, pos in zip(itertools.product(*by_player), self._radix(True, legal),
-                                 strict=True):
+        if self.shapes[shape][0]:
+            by_player = [legal[i] for i in self._by_player]
+            for acts, pos in zip(itertools.product(*by_player), radix, strict=True):
                 child = state.clone()
                 child.apply_actions(list(acts))
                 reach(child, (), g0 + pos, out)
         else:
             acts = next(acts for acts in legal if acts)
-            for a, pos in zip(acts, self._radix(False, legal), strict=True):
+            for a, pos in zip(acts, radix, strict=True):
                 reach(state.child(a), (), g0 + pos, out)

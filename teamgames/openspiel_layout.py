@@ -79,7 +79,8 @@ def layout(en: Enumerator) -> Layout:
     atoms_p = {p: rational(float(p), "probability", where) for ps in en.paths for p in ps}
     atoms_r = {r: rational(float(r), "return", where) for rs in en.returns for r in rs}
     exact = all(isinstance(v, Fraction) for v in (*atoms_p.values(), *atoms_r.values()))
-    out = np.array(en.outcomes, dtype=np.int64).reshape(-1, 4)
+    out = np.frombuffer(en.outcomes, dtype=np.int64).reshape(-1, 4) if en.outcomes else np.zeros(
+        (0, 4), dtype=np.int64)
     profiles = _exact_profiles(en, out, atoms_p, atoms_r) if exact else _float_profiles(
         en, out, {**atoms_p, **atoms_r})
     return _expand(en, profiles, exact)
@@ -212,17 +213,18 @@ def _cell_profiles(en: Enumerator) -> NDArray[np.int64]:
     sizes = np.asarray(en.sizes, dtype=np.int64)
     offsets[1:] = np.cumsum(sizes)[:-1]
     out = np.empty((S, math.prod(m)), dtype=np.int64)
-    groups: dict[tuple[int, ...], list[int]] = {}
-    for s, legal in enumerate(en.legal):
-        groups.setdefault(tuple(max(1, len(a)) for a in legal), []).append(s)
-    for ks, members in groups.items():
+    shape_of = np.frombuffer(en.shape_of, dtype=np.int64) if S else np.zeros(0, dtype=np.int64)
+    order = np.argsort(shape_of, kind="stable")
+    starts = np.r_[np.flatnonzero(np.diff(shape_of[order])) + 1, S] if S else np.zeros(0, np.int64)
+    for lo, hi in zip(np.r_[0, starts[:-1]].tolist(), starts.tolist(), strict=True):
+        members = order[lo:hi]
+        ks = [max(1, k) for k in en.shapes[int(shape_of[members[0]])][1]]
         grids = np.meshgrid(*(np.minimum(np.arange(mi), k - 1) for mi, k in zip(m, ks, strict=True)),
                             indexing="ij")
         pos = np.zeros(grids[0].shape, dtype=np.int64)
         for grid, k in zip(grids, ks, strict=True):
             pos = pos * k + grid
-        idx = np.asarray(members, dtype=np.int64)
-        out[idx] = offsets[idx][:, None] + pos.reshape(1, -1)
+        out[members] = offsets[members][:, None] + pos.reshape(1, -1)
     return out
 
 
