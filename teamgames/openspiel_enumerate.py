@@ -119,7 +119,8 @@ class Enumerator:
         self._path_code: dict[tuple[float, ...], int] = {(): 0}
         self._return_code: dict[tuple[float, ...], int] = {}
         self._shape_code: dict[tuple[bool, tuple[int, ...]], int] = {}
-        self._radix: list[list[int]] = []  # per shape code
+        self._sizes: list[int] = []  # per shape code: its number of profiles
+        self._radix: list[list[int] | None] = []  # per shape code, when first expanded
         self._rows_allowed: dict[bool, int] = {}  # per exactness: the most rows the limits allow
         self._n_profiles = 0
         pos_of = {p: i for i, p in enumerate(agents)}
@@ -210,7 +211,7 @@ class Enumerator:
         self.legal.append(legal)
         self.base.append(rc)
         self.shape_of.append(shape)
-        self.sizes.append(len(self._radix[shape]))
+        self.sizes.append(self._sizes[shape])
         return n
 
     def _most_rows(self, exact: bool) -> int:
@@ -243,13 +244,25 @@ class Enumerator:
         raise AssertionError("the size limits refuse less than _most_rows says")
 
     def _new_shape(self, key: tuple[bool, tuple[int, ...]]) -> int:
-        """Code a new node shape: raise the action counts, and record the agents-order radix
-        position of each of its profiles in the order the walk applies them (OpenSpiel's player
-        order, the order that numbers the new nodes)."""
-        simultaneous, lens = key
-        for i, m in enumerate(lens):
+        """Code a new node shape and raise the action counts to it."""
+        for i, m in enumerate(key[1]):
             if m > self.counts[i]:
                 self.counts[i] = m
+        code = self._shape_code[key] = len(self.shapes)
+        self.shapes.append(key)
+        self._sizes.append(math.prod(max(1, m) for m in key[1]))
+        return code
+
+    def _radix_of(self, shape: int) -> list[int]:
+        """The agents-order radix position of each profile of a node shape, in the order the walk
+        applies them (OpenSpiel's player order, the order that numbers the new nodes); made when
+        the first node of the shape is expanded (after the size checks)."""
+        while len(self._radix) <= shape:
+            self._radix.append(None)
+        radix = self._radix[shape]
+        if radix is not None:
+            return radix
+        simultaneous, lens = self.shapes[shape]
         ks = [max(1, m) for m in lens]
         strides = [math.prod(ks[i + 1:]) for i in range(len(ks))]
         if simultaneous:
@@ -258,15 +271,13 @@ class Enumerator:
         else:
             i = next(i for i, m in enumerate(lens) if m)
             radix = [a * strides[i] for a in range(lens[i])]
-        code = self._shape_code[key] = len(self.shapes)
-        self.shapes.append(key)
-        self._radix.append(radix)
-        return code
+        self._radix[shape] = radix
+        return radix
 
     def _expand(self, s: int) -> None:
         """Record the outcomes of every profile of node ``s``."""
         state, legal, shape = self.states[s], self.legal[s], self.shape_of[s]
-        radix = self._radix[shape]
+        radix = self._radix_of(shape)
         g0 = self._n_profiles
         self._n_profiles += len(radix)
         reach, out = self.reach, self.outcomes
