@@ -14,9 +14,10 @@ import pytest
 
 pyspiel = pytest.importorskip("pyspiel")
 
+from test_openspiel_input import _reference  # noqa: E402
+
 import teamgames as tg  # noqa: E402
 from teamgames.openspiel import _state_names, import_openspiel  # noqa: E402
-from test_openspiel_input import _reference  # noqa: E402
 
 
 def _efg(path, chance_layers, payoff):
