@@ -83,10 +83,15 @@ def _import(spec: str) -> dict[str, Any]:
 
 def _import_and_solve(spec: str) -> dict[str, Any]:
     import teamgames as tg
+    from teamgames.errors import ResourceLimitError
     from teamgames.openspiel import import_openspiel
 
     t0 = time.perf_counter()
-    g = import_openspiel(spec, team=[0, 1], adversary=2).game
+    try:
+        g = import_openspiel(spec, team=[0, 1], adversary=2).game
+    except ResourceLimitError as exc:  # the size limits, default settings: say which one
+        reason = str(exc).split(": ", 2)[-1].split(", more than")[0]
+        return {"seconds": time.perf_counter() - t0, "status": f"refused: {reason}"}
     t_import = time.perf_counter() - t0
     cor = tg.solve_correlated(g)
     dec = tg.solve_decentralized(g)
