@@ -74,11 +74,31 @@ def _near_one() -> dict[str, Any]:
 
 
 def _import(spec: str) -> dict[str, Any]:
-    from teamgames.openspiel import import_openspiel
+    """One import, with the CPU seconds of its stages: OpenSpiel's walk, the layout of the
+    numbers and ``TeamGame.from_arrays`` (timed by wrapping them; the same names in the previous
+    release)."""
+    import teamgames.openspiel as tos
+    from teamgames.game import TeamGame
 
-    t0 = time.perf_counter()
-    g = import_openspiel(spec, team=[0, 1], adversary=2).game
-    return {"seconds": time.perf_counter() - t0, "states": g.n_states, "exact": g.is_exact}
+    cpu: dict[str, float] = {}
+
+    def timed(name: str, f: Callable[..., Any]) -> Callable[..., Any]:
+        def run(*args: Any, **kwargs: Any) -> Any:
+            c0 = time.process_time()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                cpu[name] = cpu.get(name, 0.0) + time.process_time() - c0
+        return run
+
+    tos.Enumerator.run = timed("walk", tos.Enumerator.run)  # type: ignore[method-assign]
+    tos.layout = timed("layout", tos.layout)
+    build = timed("from_arrays", TeamGame.from_arrays.__func__)
+    TeamGame.from_arrays = classmethod(build)  # type: ignore[method-assign, assignment]
+    c0, t0 = time.process_time(), time.perf_counter()
+    g = tos.import_openspiel(spec, team=[0, 1], adversary=2).game
+    return {"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+            **{f"cpu_{k}": v for k, v in cpu.items()}, "states": g.n_states, "exact": g.is_exact}
 
 
 def _import_and_solve(spec: str) -> dict[str, Any]:
