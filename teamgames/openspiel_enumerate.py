@@ -9,7 +9,7 @@ large is refused before it is enumerated.
 The walk costs what OpenSpiel's own calls cost plus a few dictionary look-ups per outcome: an
 outcome is stored as four integers ``(profile, next node or -1, chance path, team returns)``, the
 last two codes of the distinct tuples of floats met (a game has few: goofspiel with 4 cards in
-random order has 264,836 outcomes, 4 chance paths and 10 return tuples), each checked once when
+random order has 243,840 outcomes, 4 chance paths and 7 return tuples), each checked once when
 first met (:func:`rational`).  :mod:`teamgames.openspiel_layout` then does the arithmetic once, at
 the end, on arrays.
 
