@@ -1,5 +1,6 @@
 """The OpenSpiel import: bad specs and files refused in one line, sizes refused before the walk,
-and the exact data equal to a step-by-step Fraction layout of OpenSpiel's own recursion."""
+and the step-by-step Fraction layout of OpenSpiel's own recursion that test_openspiel_layout
+compares the import with."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import os
 import time
 from fractions import Fraction as F
 
-import numpy as np
 import pytest
 
 pyspiel = pytest.importorskip("pyspiel")
@@ -164,26 +164,3 @@ def _reference(spec, team, adversary):
                 if t is not None:
                     trans[(s, *idx, t)] = trans.get((s, *idx, t), 0) + q
     return nodes, counts, reward, trans, init
-
-
-@pytest.mark.parametrize("spec, team, adversary", [
-    ("goofspiel(players=3,num_cards=3,imp_info=False,points_order=random)", [1, 2], 0),
-    ("oshi_zumo(coins=3,size=1,horizon=4)", [0], 1),
-    ("pig(horizon=4,winscore=4)", [1], 0),
-    ("blotto(players=3,coins=3,fields=2)", [0, 2], 1),
-])
-def test_exact_data_equal_a_step_by_step_layout(spec, team, adversary):
-    nodes, counts, reward, trans, init = _reference(spec, team, adversary)
-    g = import_openspiel(spec, team=team, adversary=adversary).game
-    assert g.n_states == len(nodes) and [*g.team_actions, g.adversary_actions] == counts
-    S, J, B = g.n_states, g.n_joint, g.adversary_actions
-    got_r = g.exact.reward.reshape((S, *counts))
-    assert all(got_r[k] == v for k, v in reward.items())
-    got_t = {}
-    for r, c, v in zip(g.exact.transition_rows.tolist(), g.exact.transition_cols.tolist(),
-                       g.exact.transition_values, strict=False):
-        s, rest = divmod(r, J * B)
-        idx = tuple(int(i) for i in np.unravel_index(rest, counts))
-        got_t[(s, *idx, c)] = v
-    assert got_t == {k: v for k, v in trans.items() if v != 0}
-    assert list(g.exact.initial) == [init.get(s, F(0)) for s in range(S)]

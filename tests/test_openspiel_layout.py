@@ -112,6 +112,10 @@ def _assert_same(spec, team, adversary):
 
 
 @pytest.mark.parametrize("spec, team, adversary", [
+    ("goofspiel(players=3,num_cards=3,imp_info=False,points_order=random)", [1, 2], 0),
+    ("oshi_zumo(coins=3,size=1,horizon=4)", [0], 1),
+    ("pig(horizon=4,winscore=4)", [1], 0),
+    ("blotto(players=3,coins=3,fields=2)", [0, 2], 1),
     # members out of player order: the agents-order radix differs from OpenSpiel's product order
     ("goofspiel(players=3,num_cards=3,imp_info=False,points_order=descending)", [2, 0], 1),
     ("matching_pennies_3p", [2, 1], 0),
