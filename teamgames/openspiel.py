@@ -351,7 +351,7 @@ _SOURCE_PREFIX = re.compile(r"^\S+\.(?:cc|h):\d+\s+")
 
 def _build(en: Enumerator, agents: tuple[int, ...], source: str,
            memory_limit: int | None) -> OpenSpielImport:
-    """The team game of a finished enumeration (the duplication rule, :mod:`.openspiel_enumerate`)."""
+    """The team game of a finished enumeration (the duplication rule, :mod:`.openspiel_layout`)."""
     S = len(en.states)
     J, B = math.prod(en.counts[:-1]), en.counts[-1]
     if S * J * B > MAX_JOINT_ROWS:
