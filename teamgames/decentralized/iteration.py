@@ -23,9 +23,9 @@ from ..numerics import float_down
 from ..policy import ProductPolicy, uniform_product_policy
 from ..results import Status
 from ..super_solution import duration_bound, horizon, super_solution_upper
-from .improve import adversary_mixes, batch_improvable
+from .improve import adversary_mixes
 from .lp import EPS
-from .parallel import ImproveBlockJob, ImproveJob, StagePool, improve_block_jobs, improve_stage_jobs
+from .parallel import ImproveBlockJob, StagePool, improve_block_jobs
 from .primal import ExactStrategies
 from .stage_tolerance import floored_tolerances
 from .store import OutOfTime, StageCache
@@ -156,10 +156,8 @@ class PolicyIteration:
             strategies = self._certified(Q, V, margs, U)
             ys = adversary_mixes(Qt, [np.array([[float(p) for p in xs[i]] for xs in strategies])
                                       for i in range(len(game.team_actions))])
-        elif batch_improvable(game.team_actions):
-            strategies, ys = self._improved_batch(Qt, margs)
         else:
-            strategies, ys = self._improved(Qt, margs)
+            strategies, ys = self._improved_batch(Qt, margs)
         new_x: list[list[tuple[Fraction, ...]]] = [[] for _ in game.team_actions]
         for s, xs in enumerate(strategies):
             if self.progress is not None:
@@ -211,20 +209,6 @@ class PolicyIteration:
         ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
                        for a in answers])
         return [a.strategies for a in answers], ys
-
-    def _improved(self, Qt: NDArray[np.float64], margs: list[NDArray[np.float64]]
-                  ) -> tuple[list[ExactStrategies], NDArray[np.float64]]:
-        """The uncertified step, stage by stage (:func:`.primal.improve_stage`, on the pool)."""
-        game = self.game
-        ys = np.full((game.n_states, game.adversary_actions), 1.0 / game.adversary_actions)
-        wall = None if math.isinf(self.deadline) else time.time() + (self.deadline - time.perf_counter())
-        improved = self.pool.run(improve_stage_jobs, [
-            ImproveJob(Qt[s], tuple(m[s] for m in margs), self.stage_target, self.accelerate, self.use_exact, wall)
-            for s in range(game.n_states)])
-        for s, a in enumerate(improved):
-            if a.mix is not None:
-                ys[s] = a.mix
-        return [a.strategies for a in improved], ys
 
     def _certify_bound(self, U: NDArray[np.float64]) -> None:
         """``V* <= U + gamma delta / (1 - gamma)`` with ``delta = max_s (U - V)^+`` at the sweep's

@@ -2,9 +2,9 @@
 
 :func:`solve_decentralized` finds an optimal stationary product policy and certifies its value
 (the derivation of the bounds is in :mod:`teamgames.decentralized`).  Cheap sweeps first: in every
-state the current strategies are improved at ``Q_{V_k}`` (for a team of two with a two-action
-member, every state at once by a search of the stage's global optimum, :mod:`.improve`; else best
-responses and an SLSQP polish, stage by stage); when that stalls, a certified sweep solves every
+state the current strategies are improved at ``Q_{V_k}``, every state at once (:mod:`.improve`:
+alternating best responses on the batched simplex, and for a team of two with a two-action member
+a search of the stage's global optimum); when that stalls, a certified sweep solves every
 stage globally (:class:`.store.StageCache`), and its upper bounds ``U`` give ``V*(s) <= U(s) + gamma
 delta / (1 - gamma)``, ``delta = max_s (U(s) - V(s))^+``.  A certified sweep that does not close
 the gap is followed by cheap sweeps again (from its globally optimal strategies), then by another
