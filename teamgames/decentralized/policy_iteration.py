@@ -58,6 +58,7 @@ from ..results import ProofStatus, SolveResult, Status
 from .acyclic import DecentralizedOptions, solve_decentralized_acyclic
 from .iteration import PolicyIteration
 from .lp import EPS
+from .lumping import find_lumping, lift_result
 from .parallel import StagePool, Workers
 from .stage import DEFAULT_MAX_NODES
 from .store import StageCache, StageStore
@@ -106,6 +107,7 @@ def solve_decentralized(
     scheduler: str | None = None,
     connect_timeout: float | None = None,
     workers: Workers | None = None,
+    symmetry: bool | None = None,
 ) -> SolveResult:
     """The decentralized value ``E_dec`` of a team game and an optimal stationary product policy.
 
@@ -166,6 +168,11 @@ def solve_decentralized(
         default :data:`~teamgames.options.DEFAULT_CONNECT_TIMEOUT`).
     workers
         The same choice as one :class:`~.parallel.Workers` object (not with ``n_jobs``/``scheduler``).
+    symmetry
+        Solve the game's quotient by the symmetries found in its data (default True;
+        :mod:`.lumping`): states whose stages are the same up to relabelling actions (and exchanging
+        members) are lumped, the quotient is solved, and its policy, lifted to every state, is
+        evaluated on the game itself; ``info["lumping"]`` gives the numbers of states and classes.
 
     Returns
     -------
@@ -197,7 +204,8 @@ def solve_decentralized(
     if game.discount == 1:  # a game that surely ends: one backward pass in this process
         refuse_inapplicable({"max_iter": max_iter, "accelerate": accelerate, "store": store,
                              "n_jobs": None if n_jobs == 1 else n_jobs, "scheduler": scheduler,
-                             "connect_timeout": connect_timeout, "workers": workers},
+                             "connect_timeout": connect_timeout, "workers": workers,
+                             "symmetry": symmetry},
                             "at gamma = 1 (one backward pass in this process)")
         return solve_decentralized_acyclic(game, tol=tol, rtol=rtol, exact=exact,
                                            exact_arithmetic=exact_arithmetic, time_limit=time_limit,
@@ -207,6 +215,16 @@ def solve_decentralized(
     opts = _check_options(game, tol=tol, rtol=rtol, time_limit=time_limit, max_iter=max_iter,
                           max_nodes=max_nodes, accelerate=accelerate, exact=exact,
                           exact_arithmetic=exact_arithmetic)
+    if check_optional_flag(symmetry, "symmetry") is not False:
+        lumping = find_lumping(game)
+        if lumping is not None:
+            found = time.perf_counter() - t0
+            left = None if opts.time_limit is None else max(opts.time_limit - found, 1e-3)
+            res = solve_decentralized(
+                lumping.quotient(game), tol=tol, rtol=rtol, time_limit=left, max_iter=max_iter,
+                max_nodes=max_nodes, accelerate=accelerate, exact=exact, exact_arithmetic=exact_arithmetic,
+                store=store, rng=rng, progress=progress, workers=pool_workers, symmetry=False)
+            return lift_result(game, lumping, res, seconds=time.perf_counter() - t0, lumping_seconds=found)
     return _assemble(game, opts, *_iterate(game, opts, pool_workers, store, rng, progress, t0), t0)
 
 
