@@ -29,16 +29,39 @@ from ..errors import FormatError, ParameterError, SolverError
 from ..options import check_count, check_positive
 from ..results import Status
 from ..workers import check_connect_timeout, check_jobs, check_scheduler_address, connect_scheduler
+from .duplicates import merge_duplicates
 from .lp import EPS
 from .primal import ExactStrategies, adversary_mix, improve_stage
 from .stage import solve_stage_decentralized
 
 __all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
            "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
-           "correlated_upper_bounds"]
+           "correlated_upper_bounds", "one_blas_thread"]
+
+#: threadpoolctl's controller and the number of imported modules when it scanned the libraries.
+_BLAS: list[Any] = []
 
 _Job = TypeVar("_Job")
 _Answer = TypeVar("_Answer")
+
+
+def one_blas_thread() -> Any:
+    """A context manager holding BLAS to one thread (threadpoolctl).
+
+    Scanning the loaded libraries costs about 10 ms, more than a sweep's improvement step on a
+    small game, so the controller is kept and scanned again only when modules were imported since
+    (a library loaded later, e.g. by SciPy's optimizer, is then limited as well).
+    """
+    import sys
+
+    from threadpoolctl import ThreadpoolController
+
+    if _BLAS and _BLAS[0] == len(sys.modules):
+        return _BLAS[1].limit(limits=1, user_api="blas")
+    controller = ThreadpoolController()
+    limit = controller.limit(limits=1, user_api="blas")
+    _BLAS[:] = [len(sys.modules), controller]  # counted after the scan's own imports
+    return limit
 
 
 @dataclass(frozen=True)
@@ -131,17 +154,22 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     """Solve one job with :func:`~teamgames.decentralized.solve_stage_decentralized`.
 
     A job that starts past its (opt-in) deadline is answered without a search: the correlated
-    bound (:func:`_correlated_answer`) and the incumbent.
+    bound (:func:`_correlated_answer`) and the incumbent.  Duplicate actions are merged first
+    (:mod:`.duplicates`: the same value, and no continuum of optimal splits to close around).
     """
     if job.deadline is not None and time.time() >= job.deadline:
         return _correlated_answer(job)
     limit = None if job.deadline is None else max(job.deadline - time.time(), 1e-3)
-    sol = solve_stage_decentralized(job.normalized, job.dims, tol=job.tol, time_limit=limit,
-                                    max_nodes=job.max_nodes, incumbent=list(job.incumbent),
+    merged = merge_duplicates(job.normalized, job.dims)
+    stage, dims, inc = ((job.normalized, job.dims, job.incumbent) if merged is None else
+                        (merged.stage, merged.dims, merged.reduce(job.incumbent)))
+    sol = solve_stage_decentralized(stage, dims, tol=job.tol, time_limit=limit,
+                                    max_nodes=job.max_nodes, incumbent=list(inc),
                                     rng=np.random.default_rng(list(job.seed)))
     if sol.exact_strategies is None:  # pragma: no cover - always set by the stage solver
         raise SolverError("decentralized stage: no exact strategies returned")
-    return StageAnswer(sol.upper, max(sol.gap, 0.0), sol.exact_strategies, Status(sol.status), int(sol.nodes))
+    xs = sol.exact_strategies if merged is None else merged.expand(sol.exact_strategies, job.dims)
+    return StageAnswer(sol.upper, max(sol.gap, 0.0), xs, Status(sol.status), int(sol.nodes))
 
 
 def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -189,9 +217,7 @@ def solve_stage_jobs(jobs: Sequence[StageJob]) -> list[StageAnswer]:
     threads) therefore solve every stage with one BLAS thread, so that their answers agree bit for
     bit (on machines with the same CPU kernels).
     """
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         return [solve_stage_job(job) for job in jobs]
 
 
@@ -224,13 +250,11 @@ class ImproveAnswer:
 
 def improve_stage_jobs(jobs: Sequence[ImproveJob]) -> list[ImproveAnswer]:
     """:func:`~.primal.improve_stage` (and :func:`~.primal.adversary_mix`) of each job, BLAS on one thread."""
-    from threadpoolctl import threadpool_limits
-
     from ..exact import rationalize_distribution
     from .primal import binary_distribution
 
     out = []
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         for job in jobs:
             if job.deadline is not None and time.time() >= job.deadline:
                 keep = (tuple(tuple(rationalize_distribution(x)) for x in job.incumbent) if job.exact
@@ -261,13 +285,11 @@ class ImproveBlockJob:
 
 def improve_block_jobs(jobs: Sequence[ImproveBlockJob]) -> list[tuple[ImproveAnswer, ...]]:
     """Per block, its states' exact strategies and (when asked) the adversary's mixes, in order."""
-    from threadpoolctl import threadpool_limits
-
     from .improve import improve_batch
     from .primal import binary_distribution, exact_strategies
 
     out = []
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         for job in jobs:
             res = improve_batch(job.stages, job.incumbents, mixes=job.mix)
             block = []

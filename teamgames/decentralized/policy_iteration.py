@@ -59,7 +59,7 @@ from .acyclic import DecentralizedOptions, solve_decentralized_acyclic
 from .iteration import PolicyIteration
 from .lp import EPS
 from .lumping import find_lumping, lift_result
-from .parallel import StagePool, Workers
+from .parallel import StagePool, Workers, one_blas_thread
 from .stage import DEFAULT_MAX_NODES
 from .store import StageCache, StageStore
 
@@ -111,16 +111,15 @@ def solve_decentralized(
 ) -> SolveResult:
     """The decentralized value ``E_dec`` of a team game and an optimal stationary product policy.
 
-    Policy iteration for the team over stationary product policies (Hoffman & Karp 1966), each
-    greedy step a certified global stage solve; the steps and bounds are in the module docstring.
+    Policy iteration for the team over stationary product policies (Hoffman & Karp 1966), each greedy
+    step a certified global stage solve; steps and bounds: the module docstring.
 
     Parameters
     ----------
     game
-        The game.  On a game that surely ends (``gamma = 1``) the solve is one backward pass in this
-        process (:func:`~teamgames.decentralized.solve_decentralized_acyclic`): ``max_iter``,
-        ``accelerate``, ``store`` and the workers (``n_jobs`` other than 1, ``scheduler``,
-        ``connect_timeout``, ``workers``) do not apply and are refused by name.
+        The game.  If it surely ends (``gamma = 1``), one backward pass in this process
+        (:func:`~teamgames.decentralized.solve_decentralized_acyclic`), and the options of the sweeps,
+        ``store``, ``symmetry`` and the workers (other than ``n_jobs=1``) are refused by name.
     tol
         Absolute bound on every state's certified gap ``upper - lower``, in reward units (default
         :data:`~teamgames.options.DEFAULT_TOL`).
@@ -134,27 +133,23 @@ def solve_decentralized(
         :data:`~teamgames.options.DECENTRALIZED_MAX_ITER`; status ``"iteration_limit"`` when
         exhausted, with the certified interval reached).
     max_nodes
-        Branch-and-bound nodes per stage solve (default :data:`.stage.DEFAULT_MAX_NODES`, None for
-        none); stages that reach it are counted in ``info["node_limited"]``, and the status is
-        ``"node_limit"`` if the last certified sweep had some and the gap is not met.  No stage is
-        asked below the rounding of its payoffs (``info["stage_tol_split"]``, :mod:`.stage_tolerance`).
+        Branch-and-bound nodes per stage solve (default :data:`.stage.DEFAULT_MAX_NODES`, None: no
+        limit); status ``"node_limit"`` if the last certified sweep had some (``info["node_limited"]``)
+        and the gap is not met.  No stage is asked below its payoffs' rounding (:mod:`.stage_tolerance`).
     accelerate
-        Form the stages at safeguarded Newton points (the value of the pair of stage strategies;
-        default True): the plain iteration converges only linearly when stage equilibria are mixed.
+        Stages at safeguarded Newton points (the pair of stage strategies' value; default True).
     exact
-        Try to prove the exact rational value (``lower == upper`` in rationals; rational games
-        only; never raises when the proof fails).  The upper bound of a decentralized solve comes
-        from floating-point relaxations, so the proof succeeds only when that bound meets the
-        policy's exact value; ``proof`` says how it went.  The policy's exact value is
-        ``lower_exact`` either way.
+        Try to prove the exact rational value (``lower == upper`` in rationals; rational games only;
+        never raises): it succeeds only when the floating-point upper bound meets the policy's exact
+        value (``lower_exact`` either way); ``proof`` says how it went.
     exact_arithmetic
         Evaluate the policy's worst-case value in exact rationals (default: when the game is
         exact; True on a float game raises); the result's ``lower_exact``.
     store
         A :class:`~.store.StageStore` of stage certificates to read and extend (default: a new one).
     rng
-        Seed for the stage solver's random starts (each stage's seed derives from it, the sweep and
-        the state: :mod:`.parallel`), so no answer depends on where or in which order it is solved.
+        Seed of the stage solves' random starts (each stage's from it, the sweep and the state,
+        :mod:`.parallel`): no answer depends on where or in which order it is solved.
     progress
         Optional callback ``progress(done, total, note)`` called after every state's stage solve.
     n_jobs
@@ -164,15 +159,13 @@ def solve_decentralized(
         A Dask distributed scheduler address (``"tcp://host:8786"``) to run the stage solves on
         instead (``n_jobs`` is then ignored); same results.
     connect_timeout
-        ``scheduler`` only: seconds to connect to it and get its first answer (OSError after that;
-        default :data:`~teamgames.options.DEFAULT_CONNECT_TIMEOUT`).
+        ``scheduler`` only: seconds to connect and get a first answer (default
+        :data:`~teamgames.options.DEFAULT_CONNECT_TIMEOUT`; OSError after that).
     workers
         The same choice as one :class:`~.parallel.Workers` object (not with ``n_jobs``/``scheduler``).
     symmetry
-        Solve the game's quotient by the symmetries found in its data (default True;
-        :mod:`.lumping`): states whose stages are the same up to relabelling actions (and exchanging
-        members) are lumped, the quotient is solved, and its policy, lifted to every state, is
-        evaluated on the game itself; ``info["lumping"]`` gives the numbers of states and classes.
+        Solve the quotient by the symmetries found in the data (default True; :mod:`.lumping`), its
+        policy lifted and evaluated on the game itself; ``info["lumping"]`` counts the classes.
 
     Returns
     -------
@@ -202,42 +195,47 @@ def solve_decentralized(
     ('optimal', Fraction(2, 25), True)
     """
     if game.discount == 1:  # a game that surely ends: one backward pass in this process
-        refuse_inapplicable({"max_iter": max_iter, "accelerate": accelerate, "store": store,
-                             "n_jobs": None if n_jobs == 1 else n_jobs, "scheduler": scheduler,
-                             "connect_timeout": connect_timeout, "workers": workers,
-                             "symmetry": symmetry},
+        refuse_inapplicable({"max_iter": max_iter, "accelerate": accelerate, "store": store, "n_jobs":
+                             None if n_jobs == 1 else n_jobs, "scheduler": scheduler, "connect_timeout":
+                             connect_timeout, "workers": workers, "symmetry": symmetry},
                             "at gamma = 1 (one backward pass in this process)")
-        return solve_decentralized_acyclic(game, tol=tol, rtol=rtol, exact=exact,
-                                           exact_arithmetic=exact_arithmetic, time_limit=time_limit,
-                                           max_nodes=max_nodes, rng=rng, progress=progress)
+        return solve_decentralized_acyclic(game, tol=tol, rtol=rtol, exact=exact, exact_arithmetic=exact_arithmetic,
+                                           time_limit=time_limit, max_nodes=max_nodes, rng=rng, progress=progress)
     t0 = time.perf_counter()
     pool_workers = _workers(n_jobs, scheduler, connect_timeout, workers)
     opts = _check_options(game, tol=tol, rtol=rtol, time_limit=time_limit, max_iter=max_iter,
                           max_nodes=max_nodes, accelerate=accelerate, exact=exact,
                           exact_arithmetic=exact_arithmetic)
-    if check_optional_flag(symmetry, "symmetry") is not False:
-        lumping = find_lumping(game)
-        if lumping is not None:
-            found = time.perf_counter() - t0
-            left = None if opts.time_limit is None else max(opts.time_limit - found, 1e-3)
-            res = solve_decentralized(
-                lumping.quotient(game), tol=tol, rtol=rtol, time_limit=left, max_iter=max_iter,
-                max_nodes=max_nodes, accelerate=accelerate, exact=exact, exact_arithmetic=exact_arithmetic,
-                store=store, rng=rng, progress=progress, workers=pool_workers, symmetry=False)
-            return lift_result(game, lumping, res, seconds=time.perf_counter() - t0, lumping_seconds=found)
-    return _assemble(game, opts, *_iterate(game, opts, pool_workers, store, rng, progress, t0), t0)
+    lumped = (None if check_optional_flag(symmetry, "symmetry") is False else
+              _solve_lumped(game, opts, t0, store=store, rng=rng, progress=progress, workers=pool_workers))
+    return lumped or _assemble(game, opts, *_iterate(game, opts, pool_workers, store, rng, progress, t0), t0)
+
+
+def _solve_lumped(game: TeamGame, opts: DecentralizedOptions, t0: float, **options: Any) -> SolveResult | None:
+    """The solve of the game's quotient by its lumping (:mod:`.lumping`), lifted; None without one.
+
+    The quotient is solved with the checked options ``opts`` (the time limit less the search's
+    time) and :func:`solve_decentralized`'s other ``options``.
+    """
+    lumping = find_lumping(game)
+    if lumping is None:
+        return None
+    found = time.perf_counter() - t0
+    left = None if opts.time_limit is None else max(opts.time_limit - found, 1e-3)
+    res = solve_decentralized(lumping.quotient(game), tol=opts.tol, rtol=opts.rtol, time_limit=left,
+                              max_iter=opts.max_iter, max_nodes=opts.max_nodes, accelerate=opts.accelerate,
+                              exact=opts.exact, exact_arithmetic=opts.exact_arithmetic, symmetry=False, **options)
+    return lift_result(game, lumping, res, seconds=time.perf_counter() - t0, lumping_seconds=found)
 
 
 def _iterate(game: TeamGame, opts: DecentralizedOptions, workers: Workers, store: StageStore | None, rng: RngLike,
              progress: Callable[..., None] | None, t0: float) -> tuple[PolicyIteration, StageCache, StagePool]:
     """The sweeps, until the tolerance, a limit or ``max_iter`` (:class:`.iteration.PolicyIteration`)."""
     assert opts.max_iter is not None and opts.accelerate is not None  # set by _check_options
-    from threadpoolctl import threadpool_limits
-
     # BLAS on one thread for the whole solve, whatever the workers: the thread count changes the
     # rounding of its sums (so a serial and a parallel run would differ in the last bits), and
     # threads of the parent spinning beside the workers' processes slow every product down
-    with threadpool_limits(limits=1, user_api="blas"), StagePool(workers) as pool:
+    with one_blas_thread(), StagePool(workers) as pool:
         cache = StageCache(game.team_actions, rng, StageStore() if store is None else store, pool)
         pi = PolicyIteration(game, eps=opts.width, use_exact=opts.exact_arithmetic, cache=cache, pool=pool,
                              deadline=math.inf if opts.time_limit is None else t0 + opts.time_limit,

@@ -216,14 +216,22 @@ def exact_strategies(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]],
 
 
 def binary_distribution(x: NDArray[np.float64]) -> tuple[Fraction, ...]:
-    """The float distribution ``x`` as exact binary fractions, its largest entry fixed so they sum to one."""
-    q = [Fraction(float(v)) if v > 0 else Fraction(0) for v in np.asarray(x, dtype=np.float64)]
-    total = sum(q, Fraction(0))
-    k = max(range(len(q)), key=lambda t: q[t])
-    q[k] += 1 - total
-    if q[k] < 0:
-        q = [v / total for v in q]
-    return tuple(q)
+    """The float distribution ``x`` as exact binary fractions, its largest entry fixed so they sum to one.
+
+    Computed on integers: every positive float is ``n / d`` with ``d`` a power of two, so over the
+    largest ``d`` the entries are integers and the sum is exact.  (If fixing the largest entry would
+    make it negative, the entries divided by their sum are returned instead.)
+    """
+    ratios = [float(v).as_integer_ratio() if v > 0 else (0, 1) for v in np.asarray(x, dtype=np.float64)]
+    den = max(d for _, d in ratios)
+    nums = [n * (den // d) for n, d in ratios]
+    k = max(range(len(nums)), key=lambda t: nums[t])
+    total = sum(nums)
+    fixed = nums[k] + den - total
+    if fixed < 0:
+        return tuple(Fraction(n, total) for n in nums)
+    nums[k] = fixed
+    return tuple(Fraction(n, den) for n in nums)
 
 
 def improve_stage(Qt: NDArray[np.float64], incumbent: Sequence[NDArray[np.float64]], tol: float, *,
