@@ -142,15 +142,14 @@ class Lumping:
         return ProductPolicy(marginals=tuple(out_f), exact_marginals=None if out_e is None else tuple(out_e))
 
 
-def _entries(game: TeamGame) -> tuple[NDArray[np.int64], NDArray[np.int64], list[Any]]:
+def _entries(game: TeamGame) -> tuple[NDArray[np.int64], NDArray[np.int64], Any]:
     """The transition's nonzero entries: rows, columns and values (Fractions on exact games)."""
     if game.exact is not None:
         ex = game.exact
         return (np.asarray(ex.transition_rows, dtype=np.int64), np.asarray(ex.transition_cols, dtype=np.int64),
                 list(ex.transition_values))
     P = game.transition_matrix.tocoo()
-    return (np.asarray(P.row, dtype=np.int64), np.asarray(P.col, dtype=np.int64),
-            [float(v) for v in P.data])
+    return np.asarray(P.row, dtype=np.int64), np.asarray(P.col, dtype=np.int64), np.asarray(P.data, dtype=np.float64)
 
 
 def _row_table(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArray[np.int64],
@@ -174,15 +173,38 @@ def _row_table(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArr
     return table, order, slot
 
 
-def _row_colours(table: NDArray[np.float64]) -> NDArray[np.int64]:
-    """A colour per row of :func:`_row_table`: equal colours for equal rows (floats; proven equal
-    exactly in :func:`_verify`)."""
-    order = np.lexsort(table.T[::-1])
-    t = table[order]
-    change = np.concatenate([[True], np.any(t[1:] != t[:-1], axis=1)])
-    colours = np.empty(table.shape[0], dtype=np.int64)
-    colours[order] = np.cumsum(change) - 1
-    return colours
+def _inverse(key: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Dense integer ids of ``key``'s values (equal values, equal ids)."""
+    return np.unique(key, return_inverse=True)[1].reshape(-1).astype(np.int64)
+
+
+class _Colouring:
+    """Row colours from state labels: equal colours for rows with the same reward and the same
+    sorted ``(label of next state, probability)`` entries (the floats; proven equal exactly in
+    :func:`_verify`).  Rewards and probabilities get integer ids once; each round pairs ids."""
+
+    def __init__(self, reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArray[np.int64],
+                 vals: NDArray[np.float64], n_rows: int) -> None:
+        order = np.argsort(rows, kind="stable")
+        self.rows, self.cols = rows[order], cols[order]
+        self.vid = _inverse(vals[order])
+        self.rid = _inverse(reward)
+        counts = np.bincount(self.rows, minlength=n_rows)
+        self.width = int(counts.max()) if counts.size else 0
+        self.start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self.n_rows = n_rows
+
+    def colours(self, labels: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The colour of every flat row under ``labels``."""
+        entry = _inverse(labels[self.cols] * (int(self.vid.max(initial=0)) + 1) + self.vid)
+        order = np.lexsort((entry, self.rows)) if self.width > 1 else np.arange(entry.size)
+        r, e = self.rows[order], entry[order]
+        pad = np.full((self.n_rows, max(self.width, 1)), -1, dtype=np.int64)
+        pad[r, np.arange(r.size) - self.start[r]] = e
+        colour = self.rid
+        for j in range(self.width):
+            colour = _inverse(colour * (int(e.max(initial=0)) + 2) + pad[:, j] + 1)
+        return colour
 
 
 def _relabel(keys: list[bytes]) -> NDArray[np.int64]:
@@ -278,12 +300,12 @@ def find_lumping(game: TeamGame) -> Lumping | None:
     if len(dims) > _MAX_MEMBERS or rows.size > _MAX_ENTRIES or S < 2:
         return None
     fvals = np.array([float(v) for v in vals]) if game.exact is not None else np.asarray(vals, dtype=np.float64)
-    reward = game.reward_matrix.reshape(-1)
     n_rows = S * J * B
+    colouring = _Colouring(game.reward_matrix.reshape(-1), rows, cols, fvals, n_rows)
     labels = np.zeros(S, dtype=np.int64)
     isos: list[Iso | None] = [None] * S
     while True:
-        labels, colours = _stable_colours(reward, rows, cols, fvals, labels, n_rows, S)
+        labels, colours = _stable_colours(colouring, labels, S)
         C = colours.reshape(S, *dims, B)
         new, isos = _match(C, labels, isos, dims)
         if new.max() == labels.max():
@@ -296,12 +318,11 @@ def find_lumping(game: TeamGame) -> Lumping | None:
     return lumping if _verify(game, lumping, rows, cols, vals) else None
 
 
-def _stable_colours(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArray[np.int64],
-                    vals: NDArray[np.float64], labels: NDArray[np.int64], n_rows: int, S: int
+def _stable_colours(colouring: _Colouring, labels: NDArray[np.int64], S: int
                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Split classes by the multiset of their rows' colours until stable; the labels and colours."""
     while True:
-        colours = _row_colours(_row_table(reward, rows, cols, vals, labels, n_rows)[0])
+        colours = colouring.colours(labels)
         sig = np.sort(colours.reshape(S, -1), axis=1)
         new = _relabel([labels[s].tobytes() + sig[s].tobytes() for s in range(S)])
         if new.max() == labels.max():
