@@ -173,7 +173,7 @@ def _row_table(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArr
     return table, order, slot
 
 
-def _inverse(key: NDArray[np.int64]) -> NDArray[np.int64]:
+def _inverse(key: NDArray[Any]) -> NDArray[np.int64]:
     """Dense integer ids of ``key``'s values (equal values, equal ids)."""
     return np.unique(key, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
