@@ -268,17 +268,18 @@ def docs_section(meta: dict[str, Any], rows: list[dict[str, Any]]) -> str:
 
 #: What the table alone does not say (kept with the script, so that ``--docs`` writes it again).
 NOTES = [
-    "Read with the load: on 2 CPUs shared by up to 8 sessions the wall time of every case is several",
-    "times its quiet-machine time, for ours and the previous release alike; compare the two columns,",
-    "not a column with its floor.  A run stopped by its cap is shown as `> N s cap` (its result",
-    "unknown); the heavy cases (5x5 pursuit, goofspiel 5 cards, the fast suite) run with `--full`.",
-    "The pursuit floors need a faster certified sweep where stage optima are mixed (issue 19, first",
-    "item); this release does not change that sweep, so they are missed, with the previous release",
-    "no faster.  The import floor is judged against the previous release measured beside it.",
-    "Near one: the one solve left at `iteration_limit` (decentralized, seed 0) has width 1.1e-8 at",
-    "the initial state; states 1-3, which the optimal play from the initial state never enters,",
-    "keep gaps up to 3e-3 (their strategies are not improved further), and the stopping rule asks",
-    "every state to be within the tolerance.",
+    "Read with the load: on 2 CPUs shared by several sessions the wall time of every case is",
+    "several times its quiet-machine time, for ours and the previous release alike.  A run stopped",
+    "by its cap is shown as `> N s cap` (its result unknown); the heavy cases (5x5 pursuit,",
+    "goofspiel 5 cards, the fast suite) run with `--full`.  The intervals of ours and of the",
+    "previous release overlap wherever both finished (`bench/results/` keeps them).",
+    "Pursuit: the uncertified sweeps improve every state at once on the batched simplex (they went",
+    "stage by stage, one simplex call per best response: 90% of the previous release's time on",
+    "3x3), the states are lumped by the symmetries found in the data (3x3: 576 states in 50",
+    "classes, 4x4: 3,600 in 252) and the quotient is solved, its policy lifted and evaluated on",
+    "the full game, and duplicate actions of a stage (a move into a wall repeats *stay*) are merged",
+    "before its branch and bound.  The 2-state solve is about 120 small simplex calls of Python",
+    "overhead, unchanged.",
 ]
 
 

@@ -27,7 +27,7 @@ policy's worst-case values, lifted; the solver evaluates the lifted policy on th
 same, and that evaluation is its lower bound (:func:`.policy_iteration.solve_decentralized`).
 
 **Finding it.**  Partition refinement (as for bisimulations, Kanellakis & Smolka 1990; for
-lumpable Markov chains, Kemeny & Snell 1960, Sec. 6.3): starting from one class, each row
+lumpable Markov chains, Kemeny & Snell 1960): starting from one class, each row
 ``(s, a, b)`` gets a colour (its reward and its probabilities per class), states are split by the
 multiset of their rows' colours until that is stable, then every state is matched to the first
 state of its class by a backtracking search for the permutations (signatures of slices prune it);
