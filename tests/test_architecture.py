@@ -91,6 +91,9 @@ LAYER_OF: dict[str, str] = {
     "teamgames.tree.evaluate": "solvers",
     "teamgames.tree.team_oracle": "solvers",
     "teamgames.tree.uncorrelated": "solvers",
+    "teamgames.tree.bilinear": "solvers",
+    "teamgames.tree.mccormick": "solvers",
+    "teamgames.tree.team_ascent": "solvers",
     # reports: the audit, sweeps, plots, the CLI, and the package's lazy facade
     "teamgames.audit": "reports",
     "teamgames.sweep": "reports",
