@@ -21,7 +21,8 @@ strategies and improved by alternating best responses (:mod:`teamgames.tree.team
 candidates whose float worst case (minus its proven margin) raises the incumbent, as do the pure
 profiles in TMECor's support.  The sequence variable whose products violate their envelopes most
 (``|w - x1(s) x2(t)|`` weighted by the products' ``sum |c_z|``, times its interval's width) is split
-at its interval's midpoint.  A team of one has no products: the root LP is the zero-sum value, found
+at its relaxed value (kept in the middle 80% of its interval), which removes the relaxation's point
+from both children.  A team of one has no products: the root LP is the zero-sum value, found
 through the same path.
 
 **Certificate.** ``lower`` is the worst case of the returned profile (exact rationals on a game with
@@ -101,13 +102,20 @@ class _Search:
 def _branch(P: BilinearProgram, rel: Relaxed, lo: NDArray[np.float64], hi: NDArray[np.float64]
             ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
     """Two boxes splitting the sequence variable with the most weighted envelope violation (summed
-    over its products, times its interval's width) at its interval's midpoint."""
+    over its products, times its interval's width) at its relaxed value, kept in the middle 80% of
+    its interval.
+
+    At the relaxed value, the relaxation's point leaves both children: the variable sits at a bound
+    of each, where its envelopes are exact.  At the midpoint it may stay feasible in one child when
+    its violation is smaller than the child's envelope slack, and the bound does not move: on 3-player
+    Kuhn poker (player 1 the adversary) the midpoint stalled at 0.02369048 for 6000 boxes while the
+    relaxed value certified TME to 4e-7 in 593 boxes (seat 0 takes 71 boxes instead of 3).
+    """
     score = (np.bincount(P.pair_a, weights=rel.violation, minlength=P.n_x)
              + np.bincount(P.pair_b, weights=rel.violation, minlength=P.n_x)) * (hi - lo)
     j = int(np.argmax(score))
-    # the midpoint, not the relaxed value: on 3-player Kuhn poker (player 1 the adversary) it closed
-    # the gap four times faster per node (0.0005 after 160 boxes, against 0.0023 at the relaxed value)
-    cut = 0.5 * float(lo[j] + hi[j])
+    width = float(hi[j] - lo[j])
+    cut = min(max(float(rel.x[j]), float(lo[j]) + 0.1 * width), float(hi[j]) - 0.1 * width)
     lo1, hi1, lo2, hi2 = lo.copy(), hi.copy(), lo.copy(), hi.copy()
     hi1[j], lo2[j] = cut, cut
     return [(lo1, hi1), (lo2, hi2)]
