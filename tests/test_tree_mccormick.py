@@ -52,7 +52,7 @@ def test_box_bounds_cover_their_profiles_and_warm_equals_cold(seed: int) -> None
         assert a is not None and b is not None
         assert abs(a.lp_value - b.lp_value) <= 1e-9
         assert a.lp_value <= a.upper <= a.lp_value + 1e-8
-        assert a.upper >= profile_value(P, plans)
+        assert a.upper >= profile_value(sf, P.members, plans)
         basis = a.basis  # the next box starts from an unrelated box's basis
 
 
@@ -63,7 +63,7 @@ def test_member_response_is_the_sequence_form_lp() -> None:
     P = bilinear_program(game, sf)
     adv = game.adversary
     for k in (0, 1):
-        resp = MemberResponse(P, k)
+        resp = MemberResponse(sf, P.members, k)
         for _ in range(3):
             plans = _random_plans(sf, P.members, rng)
             x = resp.solve(plans)
@@ -76,8 +76,8 @@ def test_member_response_is_the_sequence_form_lp() -> None:
             ref = zero_sum_lp(Mk, E, e, P.F, P.f)
             best = list(plans)
             best[k] = x
-            assert abs(profile_value(P, best) - ref.value) <= 1e-8
+            assert abs(profile_value(sf, P.members, best) - ref.value) <= 1e-8
             for _ in range(5):  # no random plan of member k does better
                 alt = list(plans)
                 alt[k] = _random_plans(sf, P.members, rng)[k]
-                assert profile_value(P, alt) <= ref.value + 1e-9
+                assert profile_value(sf, P.members, alt) <= ref.value + 1e-9

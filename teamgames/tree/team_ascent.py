@@ -32,6 +32,7 @@ from ..errors import SolverError
 from .best_response import best_response, float_margin, leaf_weights, pure_plans_reach
 from .bilinear import BilinearProgram
 from .results import TreeSolveResult
+from .sequence_form import SequenceForm
 from .strategy import behavioral_from_plan, realization_plan
 
 __all__ = ["MemberResponse", "plans_of", "profile_value", "improve", "correlated_candidates"]
@@ -48,12 +49,13 @@ def plans_of(P: BilinearProgram, x: NDArray[np.float64]) -> list[NDArray[np.floa
     return out
 
 
-def profile_value(P: BilinearProgram, plans: Sequence[NDArray[np.float64]]) -> float:
-    """The float worst case of a profile of plans, minus its proven rounding margin (a lower bound
-    of the profile's exact worst case)."""
-    w = leaf_weights(P.sf, dict(zip(P.members, plans, strict=True)))
-    v, _ = best_response(P.sf, P.sf.game.adversary, w, maximize=False)
-    return v - float_margin(P.sf, w)
+def profile_value(sf: SequenceForm, members: Sequence[int], plans: Sequence[NDArray[np.float64]]
+                  ) -> float:
+    """The float worst case of the members' profile of plans, minus its proven rounding margin (a
+    lower bound of the profile's exact worst case)."""
+    w = leaf_weights(sf, dict(zip(members, plans, strict=True)))
+    v, _ = best_response(sf, sf.game.adversary, w, maximize=False)
+    return v - float_margin(sf, w)
 
 
 class MemberResponse:
@@ -63,9 +65,9 @@ class MemberResponse:
     ``E_k x_k = e_k``; only ``M_k``'s values change between calls.
     """
 
-    def __init__(self, P: BilinearProgram, k: int) -> None:
-        sf, adv = P.sf, P.sf.game.adversary
-        self.P, self.k, self.m = P, k, P.members[k]
+    def __init__(self, sf: SequenceForm, members: Sequence[int], k: int) -> None:
+        adv = sf.game.adversary
+        self.sf, self.members, self.k, self.m = sf, tuple(members), k, members[k]
         c = sf.leaf_reach * sf.leaf_payoff
         self._leaves = np.flatnonzero(c != 0)
         self._c = c[self._leaves]
@@ -74,7 +76,7 @@ class MemberResponse:
         key = s * n_adv + t  # column-major order of the entries of -M_k
         uniq, self._entry = np.unique(key, return_inverse=True)
         E, e = sf.constraints(self.m)
-        F, f = P.F, P.f
+        F, f = sf.constraints(adv)
         nv = F.shape[0]
         self.n_k, self.n_adv = n_k, n_adv
         Mpat = sp.csc_array((np.ones(uniq.size), (uniq % n_adv, uniq // n_adv)), shape=(n_adv, n_k))
@@ -83,8 +85,9 @@ class MemberResponse:
         A.sort_indices()
         # where each entry of -M_k sits in A's data: the M block's entries come first in each column
         # (rows 0 .. n_adv - 1), in the order of ``uniq``
-        self._pos = np.concatenate([np.arange(A.indptr[j], A.indptr[j] + int((uniq // n_adv == j).sum()))
-                                    for j in range(n_k)]).astype(np.int64)
+        cols = uniq // n_adv
+        rank = np.arange(uniq.size) - np.searchsorted(cols, cols)  # place within its column
+        self._pos = (A.indptr[cols] + rank).astype(np.int64)
         self._A = A
         self._uniq = uniq
         lp = highspy.HighsLp()
@@ -113,9 +116,9 @@ class MemberResponse:
         SolverError
             If HiGHS does not report an optimum.
         """
-        P, sf = self.P, self.P.sf
+        sf = self.sf
         w = self._c.copy()
-        for j, other in enumerate(P.members):
+        for j, other in enumerate(self.members):
             if j != self.k:
                 w = w * np.asarray(plans[j], dtype=np.float64)[sf.leaf_seq[other][self._leaves]]
         vals = np.bincount(self._entry, weights=w, minlength=self._uniq.size)
@@ -137,8 +140,8 @@ class MemberResponse:
         return np.asarray(h.getSolution().col_value[:self.n_k], dtype=np.float64)
 
 
-def improve(P: BilinearProgram, responses: Sequence[MemberResponse], plans: list[NDArray[np.float64]],
-            value: float, *, rounds: int) -> tuple[list[NDArray[np.float64]], float]:
+def improve(responses: Sequence[MemberResponse], plans: list[NDArray[np.float64]], value: float, *,
+            rounds: int) -> tuple[list[NDArray[np.float64]], float]:
     """Alternating best responses from ``plans`` (at most ``rounds`` sweeps over the members, ending
     early when a sweep gains nothing), keeping the best profile seen and its score."""
     best, best_v = plans, value
@@ -146,9 +149,9 @@ def improve(P: BilinearProgram, responses: Sequence[MemberResponse], plans: list
     for _ in range(rounds):
         before = best_v
         for k, resp in enumerate(responses):
-            m = P.members[k]
-            cur[k] = realization_plan(P.sf, m, behavioral_from_plan(P.sf, m, resp.solve(cur)))
-            v = profile_value(P, cur)
+            sf, m = resp.sf, resp.m
+            cur[k] = realization_plan(sf, m, behavioral_from_plan(sf, m, resp.solve(cur)))
+            v = profile_value(sf, resp.members, cur)
             if v > best_v:
                 best, best_v = list(cur), v
         if best_v <= before + 1e-12:

@@ -92,9 +92,9 @@ class _Search:
 
     def offer(self, plans: list[NDArray[np.float64]], *, rounds: int) -> None:
         """Score ``plans`` (after ``rounds`` sweeps of alternating best responses) as an incumbent."""
-        v = profile_value(self.P, plans)
+        v = profile_value(self.P.sf, self.P.members, plans)
         if rounds:
-            plans, v = improve(self.P, self.responses, plans, v, rounds=rounds)
+            plans, v = improve(self.responses, plans, v, rounds=rounds)
         if v > self.best_v:
             self.best, self.best_v = plans, v
 
@@ -256,8 +256,8 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
                                   f"not {correlated.equilibrium!r}")
     cap, cap_q, cor = _correlated_cap(game, tol, time_limit, correlated)
     start = plans_of(P, np.ones(P.n_x))
-    S = _Search(P=P, responses=[MemberResponse(P, k) for k in range(len(P.members))], best=start,
-                best_v=profile_value(P, start))
+    S = _Search(P=P, responses=[MemberResponse(sf, P.members, k) for k in range(len(P.members))], best=start,
+                best_v=profile_value(sf, P.members, start))
     for cand in correlated_candidates(P, cor):
         S.offer(cand, rounds=3)
     status, searched = Status.OPTIMAL, cap - S.best_v > eps
