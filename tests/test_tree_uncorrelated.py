@@ -345,3 +345,23 @@ def test_goofspiel_perfect_information_three_cards_tme_is_the_stochastic_e_dec()
     assert dec.status == "optimal" and tme.status == "optimal"
     assert tme.lower <= dec.upper + 1e-9 and dec.lower <= tme.upper + 1e-9
     assert tme.exact is not None and tme.exact == dec.lower_exact
+
+
+@pytest.mark.slow  # about 3 s: the branch-and-bound to 1e-9 and TMECor exactly, for the comparison
+def test_without_a_relaxation_tmecor_bounds_and_an_equal_profile_proves(monkeypatch) -> None:
+    """Above MAX_PRODUCTS no box is relaxed: the interval is [a profile's exact worst case, TMECor].
+    Matching pennies keeps the interval [<= 0, 1] (TME = 0, TMECor = 1, docs/games.md); on a tree
+    whose TMECor (column generation, exact) is attained by a pure profile of its support (seed 21)
+    the profile proves TME = TMECor, which the branch-and-bound with its relaxations confirms."""
+    import teamgames.tree.uncorrelated as unc
+
+    u = np.random.default_rng(21).integers(-3, 4, size=(2, 2, 2, 2))
+    full = solve_uncorrelated(chance_game(u), tol=1e-9)
+    cor = solve_correlated(chance_game(u), exact=True)
+    monkeypatch.setattr(unc, "MAX_PRODUCTS", 0)
+    res = solve_uncorrelated(matching_pennies(), tol=1e-6)
+    assert res.status == "node_limit" and res.info["stop"] == "products"
+    assert res.upper == 1.0 and res.lower_exact is not None and res.lower_exact <= 0 <= res.upper
+    res = solve_uncorrelated(chance_game(u), tol=1e-9, exact=True)
+    assert res.status == "optimal" and res.exact is not None and res.exact == cor.exact
+    assert res.iterations == 0 and full.lower - 1e-9 <= float(res.exact) <= full.upper + 1e-9

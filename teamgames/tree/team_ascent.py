@@ -21,6 +21,7 @@ between calls (the structure does not change) and warm-starts from the previous 
 
 from __future__ import annotations
 
+from fractions import Fraction
 from typing import Any, Sequence
 
 import highspy
@@ -31,11 +32,15 @@ from numpy.typing import NDArray
 from ..errors import SolverError
 from .best_response import best_response, float_margin, leaf_weights, pure_plans_reach
 from .bilinear import BilinearProgram
+from .communication import DENOMINATORS, exact_plan
+from .evaluate import worst_case
+from .model import TreeGame
 from .results import TreeSolveResult
 from .sequence_form import SequenceForm
-from .strategy import behavioral_from_plan, realization_plan
+from .strategy import Behavioral, behavioral_from_plan, realization_plan
 
-__all__ = ["MemberResponse", "plans_of", "profile_value", "improve", "correlated_candidates"]
+__all__ = ["MemberResponse", "plans_of", "profile_value", "improve", "correlated_candidates", "rounded_profile",
+           "uniform_plans"]
 
 _INF = highspy.kHighsInf
 
@@ -47,6 +52,12 @@ def plans_of(P: BilinearProgram, x: NDArray[np.float64]) -> list[NDArray[np.floa
         r = x[off:off + P.sf.n_sequences[m]]
         out.append(realization_plan(P.sf, m, behavioral_from_plan(P.sf, m, r)))
     return out
+
+
+def uniform_plans(sf: SequenceForm, members: Sequence[int]) -> list[NDArray[np.float64]]:
+    """Each member's realization plan of the uniform behavioral strategy."""
+    return [realization_plan(sf, m, {int(i): np.full(int(sf.infoset_actions[i]), 1.0 / int(sf.infoset_actions[i]))
+                                     for i in sf.infosets_of(m)}) for m in members]
 
 
 def profile_value(sf: SequenceForm, members: Sequence[int], plans: Sequence[NDArray[np.float64]]
@@ -159,14 +170,40 @@ def improve(responses: Sequence[MemberResponse], plans: list[NDArray[np.float64]
     return best, best_v
 
 
-def correlated_candidates(P: BilinearProgram, cor: TreeSolveResult | None, *, limit: int = 20
-                          ) -> list[list[NDArray[np.float64]]]:
+def correlated_candidates(sf: SequenceForm, members: Sequence[int], cor: TreeSolveResult | None, *,
+                          limit: int = 20) -> list[list[NDArray[np.float64]]]:
     """The pure profiles of largest weight in TMECor's support, as plans (candidates for TME)."""
     if cor is None or not hasattr(cor.team_strategy, "plans"):
         return []
     plans = np.asarray(cor.team_strategy.plans)  # type: ignore[union-attr]
     out = []
     for row in plans[np.argsort(-np.asarray(cor.team_strategy.weights))[:limit]]:  # type: ignore[union-attr]
-        out.append([pure_plans_reach(P.sf, m, row[None, P.sf.infosets_of(m)])[0].astype(np.float64)
-                    for m in P.members])
+        out.append([pure_plans_reach(sf, m, row[None, sf.infosets_of(m)])[0].astype(np.float64)
+                    for m in members])
     return out
+
+
+def rounded_profile(game: TreeGame, sf: SequenceForm, members: Sequence[int],
+                    plans: Sequence[NDArray[np.float64]], *, prove: bool
+                    ) -> tuple[float, Fraction | None, tuple[Behavioral, ...]]:
+    """The members' plans as behavioral strategies and their worst case, in exact rationals where
+    the game is exact (the probabilities rounded to rationals, the best of a few roundings; more of
+    them with ``prove``): ``(value, exact value or None, profile)``."""
+    best: tuple[float, Fraction | None, tuple[Behavioral, ...]] | None = None
+    dens: tuple[int | None, ...] = (DENOMINATORS if prove else (10**8, None)) if game.is_exact else (None,)
+    for den in dens:
+        profile = []
+        for m, r in zip(members, plans, strict=True):
+            isets = sf.infosets_of(m)
+            if game.is_exact:
+                probs, probs_q, _ = exact_plan(sf, m, r, den)
+                ex: tuple[tuple[Fraction, ...], ...] | None = tuple(probs_q[int(i)] for i in isets)
+            else:
+                probs, ex = behavioral_from_plan(sf, m, r), None
+            profile.append(Behavioral(owner=m, infosets=isets, probs=tuple(probs[int(i)] for i in isets),
+                                      exact=ex))
+        ev = worst_case(game, profile)
+        if best is None or ev.value > best[0]:
+            best = (ev.value, ev.exact, tuple(profile))
+    assert best is not None
+    return best

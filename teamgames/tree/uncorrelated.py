@@ -47,19 +47,28 @@ from ..errors import GameValidationError, NotCertifiedError
 from ..results import SolveParameters, Status
 from ._options import check_flag, check_positive_int, check_time_limit, check_tolerances
 from .bilinear import BilinearProgram, bilinear_program, root_box, tighten
-from .communication import DENOMINATORS, exact_plan
-from .evaluate import worst_case
 from .mccormick import BoxRelaxation, Relaxed
 from .model import TreeGame
 from .results import TreeSolveResult
-from .sequence_form import sequence_form
-from .strategy import Behavioral, behavioral_from_plan
-from .team_ascent import MemberResponse, correlated_candidates, improve, plans_of, profile_value
+from .sequence_form import SequenceForm, sequence_form
+from .team_ascent import (
+    MemberResponse,
+    correlated_candidates,
+    improve,
+    plans_of,
+    profile_value,
+    rounded_profile,
+    uniform_plans,
+)
 
-__all__ = ["solve_uncorrelated", "MAX_NODES"]
+__all__ = ["solve_uncorrelated", "MAX_NODES", "MAX_PRODUCTS"]
 
 #: The default branch-and-bound node limit.
 MAX_NODES = 20_000
+#: The most product variables (pairs of the members' nonempty sequences) of a relaxation.  Above it
+#: (Leduc poker 3p: 3.9e8) no box is relaxed: the lower bound comes from alternating best responses
+#: from the uniform profile and TMECor's support, the upper bound is TMECor's (``stop="products"``).
+MAX_PRODUCTS = 2_000_000
 
 def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None,
                     given: TreeSolveResult | None) -> tuple[float, Fraction | None, TreeSolveResult | None]:
@@ -79,7 +88,8 @@ def _correlated_cap(game: TreeGame, tol: float, time_limit: float | None,
 class _Search:
     """The state of a branch-and-bound run."""
 
-    P: BilinearProgram
+    sf: SequenceForm
+    members: tuple[int, ...]
     responses: list[MemberResponse]
     best: list[NDArray[np.float64]]
     best_v: float
@@ -92,7 +102,7 @@ class _Search:
 
     def offer(self, plans: list[NDArray[np.float64]], *, rounds: int) -> None:
         """Score ``plans`` (after ``rounds`` sweeps of alternating best responses) as an incumbent."""
-        v = profile_value(self.P.sf, self.P.members, plans)
+        v = profile_value(self.sf, self.members, plans)
         if rounds:
             plans, v = improve(self.responses, plans, v, rounds=rounds)
         if v > self.best_v:
@@ -121,13 +131,12 @@ def _branch(P: BilinearProgram, rel: Relaxed, lo: NDArray[np.float64], hi: NDArr
     return [(lo1, hi1), (lo2, hi2)]
 
 
-def _search(S: _Search, *, eps: float, cap: float, max_nodes: int, time_limit: float | None,
+def _search(P: BilinearProgram, S: _Search, *, eps: float, cap: float, max_nodes: int, time_limit: float | None,
             t0: float) -> Status:
     """Best-bound-first spatial branch-and-bound; ``S`` holds the incumbent and the closed bounds.
 
     Each box's LP starts from its parent's optimal basis (:class:`~teamgames.tree.mccormick.
     BoxRelaxation`); the bound is recomputed from the multipliers, whatever the start."""
-    P = S.P
     lo, hi = root_box(P)
     relax = BoxRelaxation(P, lo, hi)
     heap: list[tuple[float, int, NDArray[np.float64], NDArray[np.float64], Relaxed]] = []
@@ -169,30 +178,6 @@ def _search(S: _Search, *, eps: float, cap: float, max_nodes: int, time_limit: f
             visit(blo, bhi, rel.basis)
     S.open_up = max((-h[0] for h in heap), default=-np.inf)
     return status
-
-
-def _final(game: TreeGame, P: BilinearProgram, plans: list[NDArray[np.float64]], *, prove: bool
-           ) -> tuple[float, Fraction | None, tuple[Behavioral, ...]]:
-    """The worst case of the profile, exactly where the game is exact (best over the roundings)."""
-    sf = P.sf
-    best: tuple[float, Fraction | None, tuple[Behavioral, ...]] | None = None
-    dens: tuple[int | None, ...] = (DENOMINATORS if prove else (10**8, None)) if game.is_exact else (None,)
-    for den in dens:
-        profile = []
-        for m, r in zip(P.members, plans, strict=True):
-            isets = sf.infosets_of(m)
-            if game.is_exact:
-                probs, probs_q, _ = exact_plan(sf, m, r, den)
-                ex: tuple[tuple[Fraction, ...], ...] | None = tuple(probs_q[int(i)] for i in isets)
-            else:
-                probs, ex = behavioral_from_plan(sf, m, r), None
-            profile.append(Behavioral(owner=m, infosets=isets, probs=tuple(probs[int(i)] for i in isets),
-                                      exact=ex))
-        ev = worst_case(game, profile)
-        if best is None or ev.value > best[0]:
-            best = (ev.value, ev.exact, tuple(profile))
-    assert best is not None
-    return best
 
 
 def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
@@ -249,21 +234,27 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
         raise GameValidationError(f"n_team: the uncorrelated solver takes a team of 1 or 2 members, "
                                   f"not {game.n_team}")
     sf = sequence_form(game)
-    P = bilinear_program(game, sf)
+    members = tuple(game.team)
+    n_products = int(np.prod([sf.n_sequences[m] - 1 for m in members])) if len(members) == 2 else 0
+    P = bilinear_program(game, sf) if n_products <= MAX_PRODUCTS else None
     eps = tol + rtol * game.payoff_range
     if correlated is not None and correlated.equilibrium != "correlated":
         raise GameValidationError("correlated: must be a TMECor result (equilibrium 'correlated'), "
                                   f"not {correlated.equilibrium!r}")
     cap, cap_q, cor = _correlated_cap(game, tol, time_limit, correlated)
-    start = plans_of(P, np.ones(P.n_x))
-    S = _Search(P=P, responses=[MemberResponse(sf, P.members, k) for k in range(len(P.members))], best=start,
-                best_v=profile_value(sf, P.members, start))
-    for cand in correlated_candidates(P, cor):
+    start = uniform_plans(sf, members)
+    S = _Search(sf=sf, members=members, responses=[MemberResponse(sf, members, k) for k in range(len(members))],
+                best=start, best_v=profile_value(sf, members, start))
+    S.offer(start, rounds=3)
+    for cand in correlated_candidates(sf, members, cor):
         S.offer(cand, rounds=3)
-    status, searched = Status.OPTIMAL, cap - S.best_v > eps
-    if searched:
-        status = _search(S, eps=eps, cap=cap, max_nodes=max_nodes, time_limit=time_limit, t0=t0)
-    lo, lo_q, profile = _final(game, P, S.best, prove=exact)
+    status, searched = Status.OPTIMAL, P is not None and cap - S.best_v > eps
+    if P is not None and searched:
+        status = _search(P, S, eps=eps, cap=cap, max_nodes=max_nodes, time_limit=time_limit, t0=t0)
+    elif P is None:
+        S.stop = "products"  # too many products for a relaxation: TMECor's bound stands
+        status = Status.NODE_LIMIT
+    lo, lo_q, profile = rounded_profile(game, sf, members, S.best, prove=exact)
     # the boxes' bounds cover the whole product of plan polytopes only when the search ran
     bb_up = max(S.closed_up, S.open_up, lo) if searched else float("inf")
     up = min(bb_up, cap)
@@ -275,6 +266,8 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     # TME <= TMECor <= cap_q: an exact lower bound equal to it proves the value, whichever float
     # upper bound is the tighter
     proven = lo_q if lo_q is not None and lo_q == cap_q else None
+    if proven is not None or (P is None and up - lo <= eps):
+        status = Status.OPTIMAL
     if up - lo > eps and proven is None and status == Status.OPTIMAL:
         status = Status.NODE_LIMIT  # the exact rounding lost what the floats had (kept honest)
     y = cor.adversary_plan if cor is not None else np.zeros(sf.n_sequences[game.adversary])
@@ -285,6 +278,6 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
         parameters=SolveParameters(tol=tol, rtol=rtol, exact=exact, max_nodes=max_nodes,
                                    time_limit=time_limit),
         exact=proven, lower_exact=lo_q, upper_exact=up_q,
-        info={"nodes": S.nodes, "products": int(P.pair_a.size), "upper_from": upper_from,
+        info={"nodes": S.nodes, "products": n_products, "upper_from": upper_from,
               "correlated_upper": cap, "branch_and_bound_upper": bb_up,
               "lp_iterations": S.lp_iterations, "trace": S.trace, "stop": S.stop if status != Status.OPTIMAL else "gap"})
