@@ -25,13 +25,22 @@ recorded.  SCIP's nonconvex quadratic constraints are handled by its spatial bra
 (Vigerske and Gleixner 2018, "SCIP: global optimization of mixed-integer nonlinear programs in a
 branch-and-cut framework", Optimization Methods and Software 33).
 
-Leduc poker with 3 players is not attempted by default (``--leduc``): its TME program has one
-product variable per pair of the two members' sequences (the size is printed).
+**Leduc poker with 3 players** (``--leduc``, about ``--leduc-seconds`` of machine time after the
+import) gets the best interval: its TME program has one product variable per pair of the members'
+sequences (19,688 x 19,688 = 3.9e8), far beyond a relaxation, so the lower bound is the exact worst
+case of the best profile found by alternating best responses of the members (the uniform profile,
+then random ones, each member's best response an LP of 0.9 M nonzeros), and the upper bound is
+TMECom's certified value (``TME <= TMECor <= TMECom``), read with TMECor's interval from
+``bench/results/bench_tree_leduc.json`` (``bench/bench_tree.py``: 516 s by the interior-point LP).
+**Goofspiel with 4 hidden cards** (``--goofspiel4``) runs the three solvers as the other rows; its
+TME program is also past :data:`~teamgames.tree.uncorrelated.MAX_PRODUCTS`, so TME is proven only
+where a profile's exact worst case meets TMECor's exact value.
 
 Usage::
 
     python bench/bench_tree_price.py                  # Kuhn seats, goofspiel 3 cards, random trees
     python bench/bench_tree_price.py --skip-goofspiel --scip-seconds 60
+    python bench/bench_tree_price.py --only Leduc --leduc --leduc-seconds 480
 
 Prints a table, writes ``bench/results/bench_tree_price.json`` (with the 1-minute load average) and
 draws ``docs/figures/tree_price.png``.
@@ -59,9 +68,19 @@ from teamgames.tree import TreeGame  # noqa: E402
 from teamgames.tree.communication import solve_communication  # noqa: E402
 from teamgames.tree.correlated import solve_correlated  # noqa: E402
 from teamgames.tree.sequence_form import sequence_form  # noqa: E402
+from teamgames.tree.strategy import realization_plan  # noqa: E402
+from teamgames.tree.team_ascent import (  # noqa: E402
+    MemberResponse,
+    improve,
+    profile_value,
+    rounded_profile,
+    uniform_plans,
+)
 from teamgames.tree.uncorrelated import solve_uncorrelated  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results" / "bench_tree_price.json"
+LEDUC_SAVED = ROOT / "bench" / "results" / "bench_tree_leduc.json"
+LEDUC = "Leduc 3p, adversary 2"
 FIGURE = ROOT / "docs" / "figures" / "tree_price.png"
 
 
@@ -155,6 +174,68 @@ def scip_tme(tree: TreeGame, *, absgap: float, seconds: float) -> dict[str, Any]
             "absgap": absgap, "nodes": model.getNNodes()}
 
 
+def leduc_row(*, seconds: float, seed: int = 0) -> dict[str, Any]:
+    """Leduc poker 3p (player 2 the adversary): TME's best interval in about ``seconds`` of ascent.
+
+    The lower bound is the worst case of the best profile of alternating best responses (from the
+    uniform profile, then from random behavioral profiles drawn by ``default_rng(seed)``), each
+    profile scored by its float worst case minus the proven margin, the best one re-scored exactly
+    (:func:`~teamgames.tree.team_ascent.rounded_profile`); the upper bound is the certified TMECom
+    of ``bench/results/bench_tree_leduc.json``.
+    """
+    from teamgames.openspiel_tree import import_openspiel_tree
+
+    load = os.getloadavg()[0]
+    t = time.perf_counter()
+    tree = import_openspiel_tree("leduc_poker(players=3)", team=[0, 1], adversary=2)
+    row: dict[str, Any] = {"case": LEDUC, "game": tree.name, "load_start": load,
+                           "build_seconds": time.perf_counter() - t,
+                           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), **_sizes(tree)}
+    sf = sequence_form(tree)
+    members = tuple(tree.team)
+    t0 = time.perf_counter()
+    responses = [MemberResponse(sf, members, k) for k in range(2)]
+    rng = np.random.default_rng(seed)
+    best, best_v, starts, history = None, -np.inf, 0, []
+    while time.perf_counter() - t0 < seconds:
+        plans = uniform_plans(sf, members) if starts == 0 else [
+            realization_plan(sf, m, {int(i): rng.dirichlet(np.ones(int(sf.infoset_actions[i])))
+                                     for i in sf.infosets_of(m)}) for m in members]
+        v = profile_value(sf, members, plans)
+        while time.perf_counter() - t0 < seconds:  # one sweep at a time, to keep to the budget
+            plans, nv = improve(responses, plans, v, rounds=1)
+            if nv <= v + 1e-12:
+                break
+            v = nv
+        history.append({"start": starts, "value": v, "seconds": time.perf_counter() - t0})
+        print(f"  Leduc start {starts}: {v:.6g} ({time.perf_counter() - t0:.0f} s)", flush=True)
+        if v > best_v:
+            best, best_v = plans, v
+        starts += 1
+    assert best is not None
+    lo, lo_q, _ = rounded_profile(tree, sf, members, best, prove=False)
+    ascent_seconds = time.perf_counter() - t0
+    saved = {s_["value"]: s_ for s_ in json.loads(LEDUC_SAVED.read_text())["cases"][0]["solves"]}
+    for name in ("TMECom", "TMECor"):
+        r = saved[name]
+        row[name] = {"lower": r["lower"], "upper": r["upper"], "gap": r["upper"] - r["lower"],
+                     "status": r["status"], "exact": r["exact"], "iterations": r["iterations"],
+                     "seconds": r["seconds"], "source": "bench/results/bench_tree_leduc.json"}
+    up = min(row["TMECom"]["upper"], row["TMECor"]["upper"])
+    row["TME"] = {"lower": lo, "upper": up, "gap": up - lo, "status": "interval", "exact": None
+                  if lo_q is None else str(lo_q), "iterations": starts, "seconds": ascent_seconds,
+                  "upper_from": "communication", "starts": history,
+                  "reason": f"{row['products']:.2g} product variables: no relaxation; lower = exact worst "
+                            "case of the best profile of alternating best responses, upper = TMECom"}
+    for high in ("TMECor", "TMECom"):
+        a, b = row[high], row["TME"]
+        row[f"{high}-TME"] = [a["lower"] - b["upper"], a["upper"] - b["lower"]]
+        row[f"{high}/TME"] = ([a["lower"] / b["upper"], a["upper"] / b["lower"]]
+                              if a["lower"] > 0 and b["lower"] > 0 else None)
+    row["load_end"] = os.getloadavg()[0]
+    return row
+
+
 def _cases(args: argparse.Namespace) -> list[tuple[str, Any, bool]]:
     """(label, a function building the tree, whether SCIP is run on it)."""
     from teamgames.openspiel_tree import import_openspiel_tree
@@ -169,6 +250,10 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any, bool]]:
         spec = "goofspiel(players=3,imp_info=True,num_cards=3)"
         cases.append(("goofspiel 3p hidden, 3 cards",
                       lambda: import_openspiel_tree(spec, team=[0, 1], adversary=2), False))
+    if args.goofspiel4:
+        spec4 = "goofspiel(players=3,imp_info=True,num_cards=4)"
+        cases.append(("goofspiel 3p hidden, 4 cards",
+                      lambda: import_openspiel_tree(spec4, team=[0, 1], adversary=2), False))
     for seed in (19, 20, 21):
         cases.append((f"random tree {seed}", lambda seed=seed: random_tree(seed), True))
     return cases
@@ -217,6 +302,7 @@ def _tme(r: dict[str, Any]) -> str:
 
 def _short(case: str) -> str:
     return (case.replace("Kuhn 3p, adversary ", "Kuhn, adv ").replace("goofspiel 3p hidden, 3 cards", "goofspiel 3")
+            .replace("goofspiel 3p hidden, 4 cards", "goofspiel 4").replace(LEDUC, "Leduc, adv 2")
             .replace("random tree", "random"))
 
 
@@ -273,6 +359,10 @@ def main() -> int:
     ap.add_argument("--scip-seconds", type=float, default=300.0, help="SCIP's time limit per tree")
     ap.add_argument("--skip-goofspiel", action="store_true")
     ap.add_argument("--skip-scip", action="store_true")
+    ap.add_argument("--goofspiel4", action="store_true", help="add goofspiel with 4 hidden cards")
+    ap.add_argument("--leduc", action="store_true", help="add Leduc poker 3p (TME's best interval)")
+    ap.add_argument("--leduc-seconds", type=float, default=480.0,
+                    help="Leduc's budget for alternating best responses, after the import")
     ap.add_argument("--only", metavar="TEXT", default=None,
                     help="run only the cases whose label contains TEXT and replace those rows of the "
                          "saved results (the other rows are kept)")
@@ -302,6 +392,11 @@ def main() -> int:
         rows.append(row)
         print(f"{label}: TME [{row['TME']['lower']:.7g}, {row['TME']['upper']:.7g}] {row['TME']['status']}"
               f" {row['TME']['seconds']:.1f} s, load {load:.2f}", flush=True)
+    if args.leduc and (args.only is None or args.only in LEDUC):
+        row = leduc_row(seconds=args.leduc_seconds)
+        rows.append(row)
+        print(f"{LEDUC}: TME [{row['TME']['lower']:.7g}, {row['TME']['upper']:.7g}] "
+              f"{row['TME']['seconds']:.0f} s, load {row['load_start']:.2f}", flush=True)
     command = " ".join(["python", *sys.argv])
     date = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     saved: dict[str, Any] = {"commands": [], "rows": []}
@@ -309,7 +404,7 @@ def main() -> int:
         saved = json.loads(RESULTS.read_text())
     new = {r["case"] for r in rows}
     rows = [r for r in saved["rows"] if r["case"] not in new] + rows
-    order = [label for label, _, _ in _cases(args)]
+    order = [label for label, _, _ in _cases(args)] + [LEDUC]
     rows.sort(key=lambda r: order.index(r["case"]) if r["case"] in order else len(order))
     _print(rows)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)

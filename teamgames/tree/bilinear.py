@@ -69,6 +69,7 @@ class BilinearProgram:
     c_error: float  # a bound on the rounding of the c_z
     top: sp.csr_array  # the dual rows [-M, F^T] of every box's LP (<= 0)
     A_eq: sp.csr_array  # the rows [G, 0] of every box's LP (= g)
+    schedule: tuple[tuple[int, int, int], ...]  # (first child, actions, parent) per set, top down
 
     @property
     def n_products(self) -> int:
@@ -111,9 +112,12 @@ def bilinear_program(game: TreeGame, sf: SequenceForm) -> BilinearProgram:
     nv = F.shape[0]
     top = sp.hstack([-M, F.T], format="csr")
     A_eq = sp.hstack([G, sp.csr_array((G.shape[0], nv))], format="csr")
+    schedule = tuple((off + int(sf.infoset_seq_start[i]), int(sf.infoset_actions[i]),
+                      off + int(sf.infoset_parent_seq[i]))
+                     for m, off in zip(members, offsets, strict=True) for i in sf.bottom_up(m)[::-1])
     return BilinearProgram(sf=sf, members=members, offsets=offsets, n_x=n_x, pair_a=pa, pair_b=pb,
                            pair_weight=pw, M=M, F=F, f=f, G=G, g=g, v_bound=total + 1.0,
-                           c_error=gamma(sf.depth + 2) * total, top=top, A_eq=A_eq)
+                           c_error=gamma(sf.depth + 2) * total, top=top, A_eq=A_eq, schedule=schedule)
 
 
 def _rlt_rows(E1: sp.csr_array, E2: sp.csr_array, offsets: tuple[int, ...], n_x: int) -> sp.csr_array:
@@ -158,16 +162,20 @@ def tighten(P: BilinearProgram, lo: NDArray[np.float64], hi: NDArray[np.float64]
     each bound moved out by ``1e-12`` against rounding (a box only needs to contain the feasible
     points, so any widening is sound).
     """
-    sf, slack = P.sf, 1e-12
+    slack = 1e-12
+    lo_, hi_ = lo.tolist(), hi.tolist()  # plain floats: the sets are small, numpy's overhead is not
     for _ in range(2):
-        for m, off in zip(P.members, P.offsets, strict=True):
-            for i in sf.bottom_up(m)[::-1]:
-                s0, k = off + int(sf.infoset_seq_start[i]), int(sf.infoset_actions[i])
-                p = off + int(sf.infoset_parent_seq[i])
-                kids = slice(s0, s0 + k)
-                hi[kids] = np.minimum(hi[kids], hi[p])
-                others = hi[kids].sum() - hi[kids]
-                lo[kids] = np.maximum(lo[kids], lo[p] - others - slack)
-                hi[p] = min(hi[p], float(hi[kids].sum()) + slack)
-                lo[p] = max(lo[p], float(lo[kids].sum()) - slack)
+        for s0, k, p in P.schedule:
+            kids = range(s0, s0 + k)
+            for c in kids:
+                if hi_[c] > hi_[p]:
+                    hi_[c] = hi_[p]
+            tot = sum(hi_[c] for c in kids)
+            for c in kids:
+                low = lo_[p] - (tot - hi_[c]) - slack
+                if low > lo_[c]:
+                    lo_[c] = low
+            hi_[p] = min(hi_[p], sum(hi_[c] for c in kids) + slack)
+            lo_[p] = max(lo_[p], sum(lo_[c] for c in kids) - slack)
+    lo[:], hi[:] = lo_, hi_
     return bool(np.all(lo <= hi + 1e-12))

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from ..errors import SolverError
 from .best_response import best_response, float_margin, leaf_weights, pure_plans_reach
 from .bilinear import BilinearProgram
-from .communication import DENOMINATORS, exact_plan
+from .communication import DENOMINATORS, IPM_NONZEROS, exact_plan
 from .evaluate import worst_case
 from .model import TreeGame
 from .results import TreeSolveResult
@@ -113,8 +113,14 @@ class MemberResponse:
         self._lp = lp
         h = highspy.Highs()
         h.silent()
-        for key_, val in (("solver", "simplex"), ("presolve", "off"), ("threads", 1),
-                          ("primal_feasibility_tolerance", 1e-10), ("dual_feasibility_tolerance", 1e-10)):
+        # large LPs (Leduc poker 3p: 0.23 M nonzeros) go to the interior-point method, as the
+        # sequence-form LP does (:data:`~teamgames.tree.communication.IPM_NONZEROS`); the plan need
+        # not be a vertex, it is scored afterwards
+        self.ipm = A.nnz >= IPM_NONZEROS // 10
+        opts: tuple[tuple[str, Any], ...] = (("solver", "ipm"), ("run_crossover", "off")) if self.ipm else (
+            ("solver", "simplex"), ("presolve", "off"), ("primal_feasibility_tolerance", 1e-10),
+            ("dual_feasibility_tolerance", 1e-10))
+        for key_, val in (*opts, ("threads", 1)):
             h.setOptionValue(key_, val)
         self.h = h
         self._basis: Any = None
@@ -138,7 +144,7 @@ class MemberResponse:
         self._lp.a_matrix_.value_ = data
         h = self.h
         h.passModel(self._lp)
-        if self._basis is not None:
+        if self._basis is not None and not self.ipm:
             h.setBasis(self._basis)
         h.run()
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:

@@ -246,8 +246,12 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     S = _Search(sf=sf, members=members, responses=[MemberResponse(sf, members, k) for k in range(len(members))],
                 best=start, best_v=profile_value(sf, members, start))
     S.offer(start, rounds=3)
-    for cand in correlated_candidates(sf, members, cor):
-        S.offer(cand, rounds=3)
+    cands = correlated_candidates(sf, members, cor)
+    if P is None:  # each best response is a large LP: ascend only from the best few candidates
+        cands = sorted(cands, key=lambda c: -profile_value(sf, members, c))[:3]
+    for cand in cands:
+        if cap - S.best_v > 1e-12:
+            S.offer(cand, rounds=3)
     status, searched = Status.OPTIMAL, P is not None and cap - S.best_v > eps
     if P is not None and searched:
         status = _search(P, S, eps=eps, cap=cap, max_nodes=max_nodes, time_limit=time_limit, t0=t0)
