@@ -147,14 +147,21 @@ class MemberResponse:
         if self._basis is not None and not self.ipm:
             h.setBasis(self._basis)
         h.run()
-        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal and not self.ipm:
             h.clearSolver()
             h.run()
-        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        status = h.getModelStatus()
+        sol = h.getSolution()
+        # an interior point short of HiGHS's tolerances is still a nonnegative plan-like vector; it
+        # is normalized into a behavioral strategy and scored, so only its quality is at stake
+        usable = status == highspy.HighsModelStatus.kOptimal or (
+            self.ipm and status == highspy.HighsModelStatus.kUnknown and sol.value_valid)
+        if not usable:
             raise SolverError("uncorrelated: HiGHS did not solve a member's best-response LP",
-                              status=h.modelStatusToString(h.getModelStatus()))
-        self._basis = h.getBasis()
-        return np.asarray(h.getSolution().col_value[:self.n_k], dtype=np.float64)
+                              status=h.modelStatusToString(status))
+        if not self.ipm:
+            self._basis = h.getBasis()
+        return np.asarray(sol.col_value[:self.n_k], dtype=np.float64)
 
 
 def improve(responses: Sequence[MemberResponse], plans: list[NDArray[np.float64]], value: float, *,

@@ -245,12 +245,13 @@ def solve_uncorrelated(game: TreeGame, *, tol: float = 1e-6, rtol: float = 0.0,
     start = uniform_plans(sf, members)
     S = _Search(sf=sf, members=members, responses=[MemberResponse(sf, members, k) for k in range(len(members))],
                 best=start, best_v=profile_value(sf, members, start))
-    S.offer(start, rounds=3)
     cands = correlated_candidates(sf, members, cor)
+    for cand in cands:  # scoring is one bottom-up pass; a pure profile may already meet TMECor
+        S.offer(cand, rounds=0)
     if P is None:  # each best response is a large LP: ascend only from the best few candidates
         cands = sorted(cands, key=lambda c: -profile_value(sf, members, c))[:3]
-    for cand in cands:
-        if cap - S.best_v > 1e-12:
+    for cand in [start, *cands]:
+        if cap - S.best_v > 1e-12 and (time_limit is None or time.perf_counter() - t0 <= time_limit):
             S.offer(cand, rounds=3)
     status, searched = Status.OPTIMAL, P is not None and cap - S.best_v > eps
     if P is not None and searched:
