@@ -222,8 +222,10 @@ def leduc_row(*, seconds: float, seed: int = 0) -> dict[str, Any]:
                      "status": r["status"], "exact": r["exact"], "iterations": r["iterations"],
                      "seconds": r["seconds"], "source": "bench/results/bench_tree_leduc.json"}
     up = min(row["TMECom"]["upper"], row["TMECor"]["upper"])
-    row["TME"] = {"lower": lo, "upper": up, "gap": up - lo, "status": "interval", "exact": None
-                  if lo_q is None else str(lo_q), "iterations": starts, "seconds": ascent_seconds,
+    exact = None if lo_q is None else (str(lo_q) if lo_q.denominator.bit_length() < 1000 else
+                                       f"a rational of {lo_q.denominator.bit_length()}-bit denominator")
+    row["TME"] = {"lower": lo, "upper": up, "gap": up - lo, "status": "interval", "exact": exact,
+                  "iterations": starts, "seconds": ascent_seconds,
                   "upper_from": "communication", "starts": history,
                   "reason": f"{row['products']:.2g} product variables: no relaxation; lower = exact worst "
                             "case of the best profile of alternating best responses, upper = TMECom"}
