@@ -261,6 +261,18 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any, bool]]:
     return cases
 
 
+def _rank(case: str) -> int:
+    """The place of a row in the tables: the order of :func:`_cases` with every game on, then Leduc."""
+    every = argparse.Namespace(skip_goofspiel=False, goofspiel4=True)
+    order = [label for label, _, _ in _cases(every)] + [LEDUC]
+    return order.index(case) if case in order else len(order)
+
+
+def _boxes(r: dict[str, Any]) -> str:
+    """TME's branch-and-bound nodes ("-" for an interval found without boxes, as Leduc's)."""
+    return "-" if r["TME"]["status"] == "interval" else str(r["TME"]["iterations"])
+
+
 def _figure(rows: list[dict[str, Any]]) -> None:
     import matplotlib
 
@@ -316,7 +328,7 @@ def _print(rows: list[dict[str, Any]]) -> None:
                        header=["game", "TME", "TMECor", "TMECom", "TMECor/TME"]))
     print()
     print(format_table([[r["case"], _iv(r["TMECor-TME"], 3), _iv(r["TMECom-TME"], 3),
-                         str(r["TME"]["iterations"]), str(r["nodes"]), str(r["infosets"]),
+                         _boxes(r), str(r["nodes"]), str(r["infosets"]),
                          "/".join(map(str, r["sequences"])), f"{r['TME']['seconds']:.1f}",
                          f"{r['TMECor']['seconds']:.1f}"] for r in rows],
                        header=["game", "TMECor-TME", "TMECom-TME", "boxes", "nodes", "infosets",
@@ -337,7 +349,7 @@ def _print(rows: list[dict[str, Any]]) -> None:
               if "scip" in r else "-")
         print(f"| {r['case']} | {_tme(r)} | {r['TMECor']['lower']:.7g} | {r['TMECom']['lower']:.7g} "
               f"| {_iv(r['TMECor-TME'], 3)} | {_iv(r['TMECom-TME'], 3)} | {_iv(r['TMECor/TME'], 4)} "
-              f"| {r['TME']['iterations']} | {r['nodes']} | {r['infosets']} | "
+              f"| {_boxes(r)} | {r['nodes']} | {r['infosets']} | "
               f"{'/'.join(map(str, r['sequences']))} | {r['TME']['seconds']:.1f} | "
               f"{r['TMECor']['seconds']:.1f} | {sc} | {_speedup(r) if 'scip' in r else '-'} |")
 
@@ -374,8 +386,9 @@ def main() -> int:
     if args.from_json:
         saved = json.loads(RESULTS.read_text())
         print("\n".join(saved["commands"]))
-        _print(saved["rows"])
-        _figure(saved["rows"])
+        rows = sorted(saved["rows"], key=lambda r: _rank(r["case"]))
+        _print(rows)
+        _figure(rows)
         return 0
     rows = []
     for label, build, with_scip in _cases(args):
@@ -406,8 +419,7 @@ def main() -> int:
         saved = json.loads(RESULTS.read_text())
     new = {r["case"] for r in rows}
     rows = [r for r in saved["rows"] if r["case"] not in new] + rows
-    order = [label for label, _, _ in _cases(args)] + [LEDUC]
-    rows.sort(key=lambda r: order.index(r["case"]) if r["case"] in order else len(order))
+    rows.sort(key=lambda r: _rank(r["case"]))
     _print(rows)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps({"commands": [*saved["commands"], f"{date}: {command}"],
