@@ -307,8 +307,8 @@ def _iv(pair: list[float] | None, digits: int = 6) -> str:
     return "-" if pair is None else f"[{pair[0]:.{digits}g}, {pair[1]:.{digits}g}]"
 
 
-def _tme(r: dict[str, Any]) -> str:
-    t = r["TME"]
+def _value(t: dict[str, Any]) -> str:
+    """A value certified to its tolerance by its lower bound; any other result by its interval."""
     if t["status"] == "optimal":
         return f"{t['lower']:.7g}"
     return f"[{t['lower']:.7g}, {t['upper']:.7g}] ({t['status']})"
@@ -323,7 +323,7 @@ def _short(case: str) -> str:
 def _print(rows: list[dict[str, Any]]) -> None:
     """Two tables that fit 100 columns (values; sizes and seconds), SCIP's, then a Markdown table."""
     rows = [{**r, "case": _short(r["case"])} for r in rows]
-    print(format_table([[r["case"], _tme(r), f"{r['TMECor']['lower']:.7g}", f"{r['TMECom']['lower']:.7g}",
+    print(format_table([[r["case"], _value(r["TME"]), _value(r["TMECor"]), _value(r["TMECom"]),
                          _iv(r["TMECor/TME"], 4)] for r in rows],
                        header=["game", "TME", "TMECor", "TMECom", "TMECor/TME"]))
     print()
@@ -347,7 +347,7 @@ def _print(rows: list[dict[str, Any]]) -> None:
     for r in rows:
         sc = (f"{r['scip']['status']}, {r['scip']['gap']:.2g}, {r['scip']['seconds']:.1f}"
               if "scip" in r else "-")
-        print(f"| {r['case']} | {_tme(r)} | {r['TMECor']['lower']:.7g} | {r['TMECom']['lower']:.7g} "
+        print(f"| {r['case']} | {_value(r['TME'])} | {_value(r['TMECor'])} | {_value(r['TMECom'])} "
               f"| {_iv(r['TMECor-TME'], 3)} | {_iv(r['TMECom-TME'], 3)} | {_iv(r['TMECor/TME'], 4)} "
               f"| {_boxes(r)} | {r['nodes']} | {r['infosets']} | "
               f"{'/'.join(map(str, r['sequences']))} | {r['TME']['seconds']:.1f} | "
