@@ -173,9 +173,9 @@ def _row_table(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArr
     return table, order, slot
 
 
-def _inverse(key: NDArray[Any]) -> NDArray[np.int64]:
-    """Dense integer ids of ``key``'s values (equal values, equal ids)."""
-    return np.unique(key, return_inverse=True)[1].reshape(-1).astype(np.int64)
+def _inverse(key: NDArray[Any], axis: int | None = None) -> NDArray[np.int64]:
+    """Dense integer ids of ``key``'s values (equal values, equal ids); of its rows with ``axis=0``."""
+    return np.unique(key, axis=axis, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
 
 class _Colouring:
@@ -296,13 +296,20 @@ def find_lumping(game: TeamGame) -> Lumping | None:
     same float).
     """
     S, J, B, dims = game.n_states, game.n_joint, game.adversary_actions, game.team_actions
+    if len(dims) > _MAX_MEMBERS or S < 2:
+        return None
+    # States whose stages lump have the same multiset of rewards: start from those classes (the
+    # refinement from one class splits them apart in its first round anyway), and stop at once
+    # where every state is alone, as on games with continuous random rewards.
+    labels = _inverse(np.sort(game.reward_matrix.reshape(S, -1), axis=1), axis=0)
+    if labels.max(initial=0) + 1 == S:
+        return None
     rows, cols, vals = _entries(game)
-    if len(dims) > _MAX_MEMBERS or rows.size > _MAX_ENTRIES or S < 2:
+    if rows.size > _MAX_ENTRIES:
         return None
     fvals = np.array([float(v) for v in vals]) if game.exact is not None else np.asarray(vals, dtype=np.float64)
     n_rows = S * J * B
     colouring = _Colouring(game.reward_matrix.reshape(-1), rows, cols, fvals, n_rows)
-    labels = np.zeros(S, dtype=np.int64)
     isos: list[Iso | None] = [None] * S
     while True:
         labels, colours = _stable_colours(colouring, labels, S)
