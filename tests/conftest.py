@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 from hypothesis import HealthCheck, settings  # noqa: E402
-from slow_cases import read_slow_cases  # noqa: E402
+from slow_cases import LONG_FIRST, read_slow_cases  # noqa: E402
 
 settings.register_profile("ci", max_examples=30, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -41,8 +41,10 @@ def pytest_configure(config: pytest.Config) -> None:
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Mark ``slow`` every case listed in ``slow_cases.txt`` (measured, see its header), before
-    ``-m "not slow"`` deselects."""
+    ``-m "not slow"`` deselects; put the longest tests (``slow_cases.LONG_FIRST``) first."""
     listed = read_slow_cases()
     for item in items:
         if item.nodeid in listed:
             item.add_marker(pytest.mark.slow)
+    # the longest first (a stable sort: the rest keep their order)
+    items.sort(key=lambda item: -LONG_FIRST.get(item.nodeid, 0))

@@ -9,6 +9,13 @@ from pathlib import Path
 
 SLOW_CASES = Path(__file__).resolve().parent / "slow_cases.txt"
 
+#: The longest tests of the full suite, measured (seconds on one worker, 2026-12-23/24), started
+#: first so that the other worker's queue runs beside them instead of after them.
+LONG_FIRST = {
+    "tests/test_tree_crosschecks.py::test_goofspiel_perfect_information_four_cards_both_ways": 221,
+    "tests/test_decentralized_sweeps.py::test_improvement_blocks_on_two_processes_give_the_serial_result": 73,
+}
+
 
 def read_slow_cases(path: Path = SLOW_CASES) -> set[str]:
     """The node ids listed in ``slow_cases.txt``: one per line, ``#`` comments and the trailing

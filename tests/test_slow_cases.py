@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from slow_cases import SLOW_CASES, read_slow_cases
+from slow_cases import LONG_FIRST, SLOW_CASES, read_slow_cases
 
 ROOT = SLOW_CASES.parent.parent
 
@@ -42,5 +42,5 @@ def test_every_listed_case_is_collected():
                          cwd=ROOT, capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
     collected = {line.strip() for line in out.stdout.splitlines() if "::" in line}
-    missing = sorted(read_slow_cases() - collected)
+    missing = sorted((read_slow_cases() | set(LONG_FIRST)) - collected)
     assert not missing, f"listed but not collected: {missing[:5]}"
