@@ -49,7 +49,7 @@ from .options import check_choice
 from .results import StageSolution
 
 __all__ = ["BACKENDS", "STAGE_GAP_RTOL", "BatchStageSolution", "normalize_rows", "solve_matrix_games",
-           "solve_matrix_game"]
+           "solve_matrix_game", "two_row_strategies"]
 
 BACKENDS = ("simplex", "highs", "clarabel")
 
@@ -111,6 +111,37 @@ def _gap_ok(Q: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[n
             ) -> NDArray[np.bool_]:
     scale = np.maximum(1.0, np.abs(Q).max(axis=(1, 2)))
     return (upper - lower) <= STAGE_GAP_RTOL * scale
+
+
+# ---------------------------------------------------------------------------- two rows, closed form
+def two_row_strategies(Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Optimal team strategies of ``S`` games with two rows, ``(S, 2, B)``, by enumeration.
+
+    With ``x = (p, 1 - p)`` the team's payoff ``f(p) = min_b (Q[1, b] + p (Q[0, b] - Q[1, b]))`` is
+    concave and piecewise linear on ``[0, 1]``, so a maximizer lies at ``p = 0``, ``p = 1`` or
+    where two of the lines cross: ``p = (Q[1, c] - Q[1, b]) / (d_b - d_c)``, ``d_b = Q[0, b] -
+    Q[1, b]`` (clipped to ``[0, 1]``).  Every candidate is evaluated and the best kept (the first
+    among equals), which costs ``2 + B (B - 1) / 2`` evaluations and no pivots.
+
+    Returns ``(x, lower)``: the strategies ``(S, 2)`` and ``lower = f(p)`` evaluated from them (a
+    float evaluation; uncertified: no adversary strategy is formed, so no upper bound).
+    """
+    S, J, B = Q.shape
+    if J != 2:
+        raise GameValidationError(f"Q: expected an (S, 2, B) array, got shape {Q.shape}")
+    d = Q[:, 0, :] - Q[:, 1, :]                                   # (S, B) slopes
+    b, c = np.triu_indices(B, k=1)
+    den = d[:, b] - d[:, c]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = (Q[:, 1, c] - Q[:, 1, b]) / den
+    cross = np.where(np.isfinite(cross), np.clip(cross, 0.0, 1.0), 0.0)
+    p = np.concatenate([np.zeros((S, 1)), np.ones((S, 1)), cross], axis=1)   # (S, C)
+    f = (Q[:, 1, None, :] + p[:, :, None] * d[:, None, :]).min(axis=2)      # (S, C)
+    best = np.argmax(f, axis=1)
+    rows = np.arange(S)
+    pb = p[rows, best]
+    x = np.stack([pb, 1.0 - pb], axis=1)
+    return x, np.einsum("sj,sjb->sb", x, Q).min(axis=1)
 
 
 # ---------------------------------------------------------------------------- batched simplex

@@ -33,7 +33,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..matrix_game import solve_matrix_games
+from ..matrix_game import solve_matrix_games, two_row_strategies
 
 __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
 
@@ -43,6 +43,8 @@ _PEAKS = 3
 _ZOOM_POINTS = 32
 _ZOOM_WIDTH = 1e-11
 _LOCAL_ROUNDS = 10
+#: Best-response games with two rows and at most this many columns are solved in closed form.
+_TWO_ROW_MAX_COLS = 32
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +93,18 @@ def _reduced(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], i: int)
     return np.einsum(",".join(subs) + "->z" + letters[i] + "y", *operands)
 
 
+def _best_responses(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """An optimal row strategy of every matrix game ``R`` (shape ``(N, m, B)``), on the simplex.
+
+    Two-row games with few columns by enumeration (:func:`~teamgames.matrix_game.two_row_strategies`,
+    no pivots), the others by the batched simplex; either way the strategies are only candidates,
+    scored afterwards by their own payoffs.
+    """
+    if R.shape[1] == 2 and R.shape[2] <= _TWO_ROW_MAX_COLS:
+        return _simplex_rows(two_row_strategies(R)[0])
+    return _simplex_rows(solve_matrix_games(R).team)
+
+
 def _simplex_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
     x = np.clip(x, 0.0, None)
     total = x.sum(axis=1, keepdims=True)
@@ -115,7 +129,7 @@ def _local_search(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], ro
         old = val
         for i in range(len(cur)):
             cand = list(cur)
-            cand[i] = _simplex_rows(solve_matrix_games(_reduced(Qt, cur, i)).team)
+            cand[i] = _best_responses(_reduced(Qt, cur, i))
             val = _keep_better(cur, val, cand, _payoffs(Qt, cand).min(axis=1))
         if not np.any(val > old + 1e-13 * np.maximum(1.0, np.abs(old))):
             break
@@ -132,7 +146,7 @@ def _line_values(Q0: NDArray[np.float64], Q1: NDArray[np.float64], p: NDArray[np
     S, G = p.shape
     R = p[:, :, None, None] * Q0[:, None] + (1.0 - p[:, :, None, None]) * Q1[:, None]
     R = R.reshape(S * G, *Q0.shape[1:])
-    x = _simplex_rows(solve_matrix_games(R).team)
+    x = _best_responses(R)
     vals = np.einsum("nab,na->nb", R, x).min(axis=1)
     return x.reshape(S, G, -1), vals.reshape(S, G)
 

@@ -35,6 +35,9 @@ __all__ = ["Evaluated", "SweepState", "PolicyIteration"]
 
 #: States per block of the batched improvement (the unit of work sent to a worker).
 _BLOCK = 256
+#: Fewer states than this are improved in one block (below the pool's default ``min_batch`` they
+#: run serially anyway, and a second block would only double the fixed cost of a batched call).
+_SPLIT_FROM = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,9 +202,9 @@ class PolicyIteration:
         answers are too; they go to the workers when the game has at least
         :attr:`~.parallel.Workers.min_batch` states."""
         S = Qt.shape[0]
-        # at least two blocks (a sweep can use two workers), else blocks of at most _BLOCK states;
-        # the split depends on the number of states only
-        n_blocks = max(min(2, S), -(-S // _BLOCK))
+        # at least two blocks (a sweep can use two workers) from _SPLIT_FROM states on, else blocks
+        # of at most _BLOCK states; the split depends on the number of states only
+        n_blocks = 1 if S < _SPLIT_FROM else max(2, -(-S // _BLOCK))
         size = -(-S // n_blocks)
         jobs = [ImproveBlockJob(Qt[lo:lo + size], tuple(m[lo:lo + size] for m in margs), self.stage_target,
                                 self.accelerate, self.use_exact) for lo in range(0, S, size)]

@@ -178,14 +178,19 @@ def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
     ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is the
     stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
-    once; where it does not finish, the uniform mix, a looser bound that is just as sound).  The
+    once; where it does not finish, the uniform mix, a looser bound that is just as sound; with two
+    adversary actions the closed form :func:`~teamgames.matrix_game.two_row_strategies` of the
+    adversary's game, any mix being sound).  The
     float product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums
     to one within ``B eps``, so the margin below makes each bound hold for the exact distribution
     ``y``.  The bound never exceeds ``max Q``.
     """
-    from ..matrix_game import simplex_batch
+    from ..matrix_game import simplex_batch, two_row_strategies
 
-    _, y, finished = simplex_batch(Q)
+    if Q.shape[2] == 2 and Q.shape[1] <= 32:  # two adversary actions: its mix in closed form
+        y, finished = two_row_strategies(-np.swapaxes(Q, 1, 2))[0], np.ones(Q.shape[0], dtype=bool)
+    else:
+        _, y, finished = simplex_batch(Q)
     y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
     total = y.sum(axis=1, keepdims=True)
     ok = finished[:, None] & np.isfinite(total) & (total > 0)
