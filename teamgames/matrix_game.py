@@ -37,6 +37,7 @@ A. W. Tucker, condensed simplex tableaux; see e.g. J. D. Williams, *The Compleat
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -129,19 +130,26 @@ def two_row_strategies(Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDA
     S, J, B = Q.shape
     if J != 2:
         raise GameValidationError(f"Q: expected an (S, 2, B) array, got shape {Q.shape}")
-    d = Q[:, 0, :] - Q[:, 1, :]                                   # (S, B) slopes
-    b, c = np.triu_indices(B, k=1)
-    den = d[:, b] - d[:, c]
+    q1 = Q[:, 1, :]
+    d = Q[:, 0, :] - q1                                           # (S, B) slopes
+    b, c = _pairs(B)
+    p = np.empty((S, 2 + b.size))                                 # the candidates, (S, C)
+    p[:, 0], p[:, 1] = 0.0, 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        cross = (Q[:, 1, c] - Q[:, 1, b]) / den
-    cross = np.where(np.isfinite(cross), np.clip(cross, 0.0, 1.0), 0.0)
-    p = np.concatenate([np.zeros((S, 1)), np.ones((S, 1)), cross], axis=1)   # (S, C)
-    f = (Q[:, 1, None, :] + p[:, :, None] * d[:, None, :]).min(axis=2)      # (S, C)
-    best = np.argmax(f, axis=1)
-    rows = np.arange(S)
-    pb = p[rows, best]
+        cross = (q1[:, c] - q1[:, b]) / (d[:, b] - d[:, c])
+    np.clip(cross, 0.0, 1.0, out=p[:, 2:])
+    p[:, 2:][~np.isfinite(cross)] = 0.0                           # parallel lines: no crossing
+    f = (q1[:, None, :] + p[:, :, None] * d[:, None, :]).min(axis=2)
+    pb = p[np.arange(S), np.argmax(f, axis=1)]
     x = np.stack([pb, 1.0 - pb], axis=1)
     return x, np.einsum("sj,sjb->sb", x, Q).min(axis=1)
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(B: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The index pairs ``b < c`` of ``B`` columns (cached: the same few sizes recur)."""
+    b, c = np.triu_indices(B, k=1)
+    return b, c
 
 
 # ---------------------------------------------------------------------------- batched simplex

@@ -247,4 +247,7 @@ def adversary_mixes(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) 
     make the others indifferent.  Used only to form Newton points (never in a bound).
     """
     rows = np.concatenate([_reduced(Qt, xs, i) for i in range(len(xs))], axis=1)
+    if rows.shape[2] == 2 and rows.shape[1] <= _TWO_ROW_MAX_COLS:
+        # two adversary actions: its game, transposed and negated, has two rows
+        return _simplex_rows(two_row_strategies(-np.swapaxes(rows, 1, 2))[0])
     return solve_matrix_games(rows).adversary

@@ -99,8 +99,13 @@ class RegionSearch:
     def start(self, starts: Sequence[NDArray[np.float64]] = ()) -> None:
         """Local searches from ``starts``, uniform play and the pure actions; the root region."""
         p = self.p
+        seen: list[NDArray[np.float64]] = []
         for x in [*starts, np.full(p.m1, 1.0 / p.m1)]:
-            p.local_search(np.asarray(x, dtype=np.float64), _START_ROUNDS)
+            x = np.asarray(x, dtype=np.float64)
+            if any(np.array_equal(x, s) for s in seen):
+                continue   # a repeated start repeats the same deterministic search: nothing new
+            seen.append(x)
+            p.local_search(x, _START_ROUNDS)
         kkt = self.best_value if p.stationary(self.best) else -math.inf
         if kkt == -math.inf:
             pure = [p.local_search(x, 0) for x in np.eye(p.m1)]
