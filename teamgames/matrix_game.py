@@ -38,6 +38,7 @@ A. W. Tucker, condensed simplex tableaux; see e.g. J. D. Williams, *The Compleat
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,7 +51,7 @@ from .options import check_choice
 from .results import StageSolution
 
 __all__ = ["BACKENDS", "STAGE_GAP_RTOL", "BatchStageSolution", "normalize_rows", "solve_matrix_games",
-           "solve_matrix_game", "two_row_strategies"]
+           "solve_matrix_game", "two_column_strategies", "two_row_strategies"]
 
 BACKENDS = ("simplex", "highs", "clarabel")
 
@@ -143,6 +144,45 @@ def two_row_strategies(Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDA
     pb = p[np.arange(S), np.argmax(f, axis=1)]
     x = np.stack([pb, 1.0 - pb], axis=1)
     return x, np.einsum("sj,sjb->sb", x, Q).min(axis=1)
+
+
+def two_column_strategies(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Optimal strategies ``(mu, lam)`` of one small game ``G`` with two columns, ``(K, 2)``, by enumeration.
+
+    The adversary plays ``lam = (q, 1 - q)``: its loss ``max_k (G[k, 1] + q (G[k, 0] - G[k, 1]))``
+    is convex and piecewise linear, minimized at ``q = 0``, ``q = 1`` or where two rows' lines
+    cross.  The team's problem ``max_mu min(mu^T G[:, 0], mu^T G[:, 1])`` is an LP with two
+    constraints besides the simplex, so some optimal ``mu`` has at most two positive entries (a
+    basic solution): the best single row or two-row mix (each at its ends or its crossing, as in
+    :func:`two_row_strategies`) is optimal.  ``O(K^3)`` float operations in plain Python (meant for
+    the few rows of a vertex game, where array calls cost more than the arithmetic); uncertified.
+    """
+    g = [(float(a), float(b)) for a, b in np.asarray(G, dtype=np.float64).tolist()]
+    K = len(g)
+    d = [a - b for a, b in g]                  # slopes in q (and in the team's mixing weight)
+    qs = [0.0, 1.0]
+    ts: list[tuple[float, int, int]] = []
+    for k in range(K):
+        for r in range(k + 1, K):
+            den = d[k] - d[r]
+            if den != 0.0:
+                qs.append(min(1.0, max(0.0, (g[r][1] - g[k][1]) / den)))
+                # team weight t on row k: t d_k + (1 - t) d_r = 0 equalizes the two columns
+                ts.append((min(1.0, max(0.0, -d[r] / den)), k, r))
+    q = min(qs, key=lambda q: max(b + q * dk for (_, b), dk in zip(g, d, strict=True)))
+    best, mu_k, mu_l, t_best = -math.inf, 0, 0, 1.0
+    for k in range(K):
+        v = min(g[k])
+        if v > best:
+            best, mu_k, mu_l, t_best = v, k, k, 1.0
+    for t, k, r in ts:
+        v = min(t * g[k][0] + (1 - t) * g[r][0], t * g[k][1] + (1 - t) * g[r][1])
+        if v > best:
+            best, mu_k, mu_l, t_best = v, k, r, t
+    mu = np.zeros(K)
+    mu[mu_k] += t_best
+    mu[mu_l] += 1.0 - t_best
+    return mu, np.array([q, 1.0 - q])
 
 
 @functools.lru_cache(maxsize=64)

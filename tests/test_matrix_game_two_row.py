@@ -14,7 +14,7 @@ import pytest
 
 from teamgames.decentralized.parallel import correlated_upper_bounds
 from teamgames.errors import GameValidationError
-from teamgames.matrix_game import solve_matrix_games, two_row_strategies
+from teamgames.matrix_game import solve_matrix_games, two_column_strategies, two_row_strategies
 
 
 @pytest.mark.parametrize("B", [1, 2, 3, 7])
@@ -63,3 +63,24 @@ def test_correlated_bound_with_two_adversary_actions_is_the_correlated_value():
     val = solve_matrix_games(Q, backend="highs")
     assert (bound >= val.lower - 1e-12).all()       # a proven bound on the correlated value
     assert np.allclose(bound, val.lower, atol=1e-9)
+
+
+@pytest.mark.parametrize("K", [1, 2, 4, 8])
+def test_two_column_strategies_match_highs(K):
+    rng = np.random.default_rng(10 + K)
+    for _ in range(25):
+        G = rng.integers(-4, 5, size=(K, 2)).astype(np.float64)
+        mu, lam = two_column_strategies(G)
+        assert (mu >= 0).all() and (lam >= 0).all()
+        assert abs(mu.sum() - 1) < 1e-15 and abs(lam.sum() - 1) < 1e-15
+        ref = solve_matrix_games(G[None], backend="highs")
+        lower = (mu @ G).min()             # the team's guarantee with mu
+        upper = (G @ lam).max()            # the adversary's guarantee with lam
+        assert abs(lower - ref.lower[0]) < 1e-9 and abs(upper - ref.upper[0]) < 1e-9
+
+
+def test_two_column_strategies_on_paper():
+    # rows (3, -1), (-1, 1), (0, 0): the first two mix as in [[3, -1], [-1, 1]], value 1/3 > 0
+    mu, lam = two_column_strategies(np.array([[3.0, -1.0], [-1.0, 1.0], [0.0, 0.0]]))
+    assert np.allclose(mu, [1 / 3, 2 / 3, 0.0], atol=1e-15)
+    assert np.allclose(lam, [1 / 3, 2 / 3], atol=1e-15)

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import SolverError
-from ...matrix_game import solve_matrix_game
+from ...matrix_game import solve_matrix_game, two_column_strategies
 from ..lp import EPS, LPKernel
 from ..symmetry import Order
 from .mccormick import McCormickRelaxation
@@ -39,6 +39,8 @@ _INF = math.inf
 # _GENERATION_ROUNDS rounds: the LPs' time grows with their columns (3 x 4 boxes: up to 1,728)
 _RESTRICTED_COLUMNS = 320
 _GENERATION_ROUNDS = 4
+#: Vertex games with two columns and at most this many rows are solved in closed form.
+_CLOSED_FORM_ROWS = 8
 
 
 class VertexRelaxation:
@@ -171,9 +173,18 @@ class VertexRelaxation:
         ``max v  s.t.  v <= sum_k mu_k G[k, b]  for all b,  sum mu = 1,  mu >= 0`` (``B + 1`` rows,
         so the simplex bases stay tiny however many vertex profiles there are); the adversary's
         ``lambda`` is read from the row duals and certified by :meth:`bound`.  When HiGHS does not
-        report optimal, :func:`teamgames.matrix_game.solve_matrix_game` solves the same game.
+        report optimal, :func:`teamgames.matrix_game.solve_matrix_game` solves the same game; with
+        two adversary actions (and at most ``_CLOSED_FORM_ROWS`` rows) the game is solved in closed
+        form instead (:func:`teamgames.matrix_game.two_column_strategies`).
         """
         K, B = G.shape
+        if B == 2 and K <= _CLOSED_FORM_ROWS:   # two adversary actions: both strategies, no LP
+            mu, lam = two_column_strategies(G)
+            bound = self.bound(G, lam)
+            if not math.isfinite(bound):
+                lp.failures += 1
+                return None
+            return mu, lam, bound
         hs = lp.highspy
         idx = self._index.get((K, B))
         if idx is None:
