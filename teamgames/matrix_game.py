@@ -142,7 +142,8 @@ def two_row_strategies(Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDA
     p[:, 2:][~np.isfinite(cross)] = 0.0                           # parallel lines: no crossing
     f = (q1[:, None, :] + p[:, :, None] * d[:, None, :]).min(axis=2)
     pb = p[np.arange(S), np.argmax(f, axis=1)]
-    x = np.stack([pb, 1.0 - pb], axis=1)
+    x = np.empty((S, 2))
+    x[:, 0], x[:, 1] = pb, 1.0 - pb
     return x, np.einsum("sj,sjb->sb", x, Q).min(axis=1)
 
 

@@ -93,16 +93,18 @@ def _reduced(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], i: int)
     return np.einsum(",".join(subs) + "->z" + letters[i] + "y", *operands)
 
 
-def _best_responses(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """An optimal row strategy of every matrix game ``R`` (shape ``(N, m, B)``), on the simplex.
+def _best_responses(R: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An optimal row strategy of every matrix game ``R`` (shape ``(N, m, B)``) and its value.
 
     Two-row games with few columns by enumeration (:func:`~teamgames.matrix_game.two_row_strategies`,
-    no pivots), the others by the batched simplex; either way the strategies are only candidates,
-    scored afterwards by their own payoffs.
+    no pivots, rows ``(p, 1 - p)`` with ``0 <= p <= 1``), the others by the batched simplex (rows
+    normalized onto the simplex); either way the strategies are only candidates, and the value
+    returned is ``min_b x^T R[:, b]`` of the strategies returned (a float evaluation).
     """
     if R.shape[1] == 2 and R.shape[2] <= _TWO_ROW_MAX_COLS:
-        return _simplex_rows(two_row_strategies(R)[0])
-    return _simplex_rows(solve_matrix_games(R).team)
+        return two_row_strategies(R)
+    x = _simplex_rows(solve_matrix_games(R).team)
+    return x, np.einsum("nab,na->nb", R, x).min(axis=1)
 
 
 def _simplex_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -129,7 +131,7 @@ def _local_search(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], ro
         old = val
         for i in range(len(cur)):
             cand = list(cur)
-            cand[i] = _best_responses(_reduced(Qt, cur, i))
+            cand[i] = _best_responses(_reduced(Qt, cur, i))[0]
             val = _keep_better(cur, val, cand, _payoffs(Qt, cand).min(axis=1))
         if not np.any(val > old + 1e-13 * np.maximum(1.0, np.abs(old))):
             break
@@ -146,8 +148,7 @@ def _line_values(Q0: NDArray[np.float64], Q1: NDArray[np.float64], p: NDArray[np
     S, G = p.shape
     R = p[:, :, None, None] * Q0[:, None] + (1.0 - p[:, :, None, None]) * Q1[:, None]
     R = R.reshape(S * G, *Q0.shape[1:])
-    x = _best_responses(R)
-    vals = np.einsum("nab,na->nb", R, x).min(axis=1)
+    x, vals = _best_responses(R)
     return x.reshape(S, G, -1), vals.reshape(S, G)
 
 
