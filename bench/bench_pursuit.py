@@ -303,8 +303,10 @@ NOTES = [
     "3x3), the states are lumped by the symmetries found in the data (3x3: 576 states in 50",
     "classes, 4x4: 3,600 in 252) and the quotient is solved, its policy lifted and evaluated on",
     "the full game, and duplicate actions of a stage (a move into a wall repeats *stay*) are merged",
-    "before its branch and bound.  The 2-state solve is about 120 small simplex calls of Python",
-    "overhead, unchanged.",
+    "before its branch and bound.  The 2-state solve: two-row and two-column matrix games are solved",
+    "in closed form (no simplex or HiGHS call), a sweep of fewer than 16 states is improved in one",
+    "block, and a repeated start of the two-member search is skipped; what remains is mostly NumPy",
+    "and Fraction overhead of the exact evaluations.",
 ]
 
 
