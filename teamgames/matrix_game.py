@@ -24,6 +24,11 @@ Backends:
 
 Every solver status is checked; anything but optimal raises :class:`~teamgames.errors.SolverError`.
 
+Small games in closed form (uncertified floats, for the callers that certify or score them
+themselves): :func:`two_row_strategies` (the team's strategies of ``(S, 2, B)`` games) and
+:func:`two_column_strategies` (both strategies of one ``(K, 2)`` game), by enumerating the
+breakpoints of a piecewise-linear payoff instead of pivoting.
+
 Internal API (not exported, stable for the toolkit's own modules and its tests, which replace them to
 exercise the failure paths): the three backend kernels :func:`simplex_batch` (returns ``(x, y,
 finished)``), :func:`highs_batch` and :func:`clarabel_batch` (return ``(x, y)``), each on a ``(S, J,

@@ -5,7 +5,8 @@ current ones on the stage ``Q_V(s)``: ``min_b g_b(x'(s)) >= min_b g_b(x(s))``, w
 ``g_b(x) = sum_a prod_i x_i(a_i) Q_V(s, a, b)``.  The closer ``x'(s)`` comes to the *global* stage
 optimum, the fewer certified sweeps (one global stage solve per state each) the outer loop needs.
 Here every stage of the sweep is improved at once, with NumPy arrays over states and the batched
-matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`):
+matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`; best-response games with
+two rows in closed form, :func:`teamgames.matrix_game.two_row_strategies`):
 
 * **Alternating best responses.**  With the other members fixed, member ``i``'s problem is the
   matrix game ``max_{x_i} min_b x_i^T R_i``, ``R_i(a_i, b) = sum_{a_{-i}} prod_{k != i} x_k(a_k)
