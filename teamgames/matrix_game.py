@@ -24,6 +24,11 @@ Backends:
 
 Every solver status is checked; anything but optimal raises :class:`~teamgames.errors.SolverError`.
 
+Small games in closed form (uncertified floats, for the callers that certify or score them
+themselves): :func:`two_row_strategies` (the team's strategies of ``(S, 2, B)`` games) and
+:func:`two_column_strategies` (both strategies of one ``(K, 2)`` game), by enumerating the
+breakpoints of a piecewise-linear payoff instead of pivoting.
+
 Internal API (not exported, stable for the toolkit's own modules and its tests, which replace them to
 exercise the failure paths): the three backend kernels :func:`simplex_batch` (returns ``(x, y,
 finished)``), :func:`highs_batch` and :func:`clarabel_batch` (return ``(x, y)``), each on a ``(S, J,
@@ -37,6 +42,8 @@ A. W. Tucker, condensed simplex tableaux; see e.g. J. D. Williams, *The Compleat
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,7 +56,7 @@ from .options import check_choice
 from .results import StageSolution
 
 __all__ = ["BACKENDS", "STAGE_GAP_RTOL", "BatchStageSolution", "normalize_rows", "solve_matrix_games",
-           "solve_matrix_game"]
+           "solve_matrix_game", "two_column_strategies", "two_row_strategies"]
 
 BACKENDS = ("simplex", "highs", "clarabel")
 
@@ -111,6 +118,84 @@ def _gap_ok(Q: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[n
             ) -> NDArray[np.bool_]:
     scale = np.maximum(1.0, np.abs(Q).max(axis=(1, 2)))
     return (upper - lower) <= STAGE_GAP_RTOL * scale
+
+
+# ---------------------------------------------------------------------------- two rows, closed form
+def two_row_strategies(Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Optimal team strategies of ``S`` games with two rows, ``(S, 2, B)``, by enumeration.
+
+    With ``x = (p, 1 - p)`` the team's payoff ``f(p) = min_b (Q[1, b] + p (Q[0, b] - Q[1, b]))`` is
+    concave and piecewise linear on ``[0, 1]``, so a maximizer lies at ``p = 0``, ``p = 1`` or
+    where two of the lines cross: ``p = (Q[1, c] - Q[1, b]) / (d_b - d_c)``, ``d_b = Q[0, b] -
+    Q[1, b]`` (clipped to ``[0, 1]``).  Every candidate is evaluated and the best kept (the first
+    among equals), which costs ``2 + B (B - 1) / 2`` evaluations and no pivots.
+
+    Returns ``(x, lower)``: the strategies ``(S, 2)`` and ``lower = f(p)`` evaluated from them (a
+    float evaluation; uncertified: no adversary strategy is formed, so no upper bound).
+    """
+    S, J, B = Q.shape
+    if J != 2:
+        raise GameValidationError(f"Q: expected an (S, 2, B) array, got shape {Q.shape}")
+    q1 = Q[:, 1, :]
+    d = Q[:, 0, :] - q1                                           # (S, B) slopes
+    b, c = _pairs(B)
+    p = np.empty((S, 2 + b.size))                                 # the candidates, (S, C)
+    p[:, 0], p[:, 1] = 0.0, 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = (q1[:, c] - q1[:, b]) / (d[:, b] - d[:, c])
+    np.clip(cross, 0.0, 1.0, out=p[:, 2:])
+    p[:, 2:][~np.isfinite(cross)] = 0.0                           # parallel lines: no crossing
+    f = (q1[:, None, :] + p[:, :, None] * d[:, None, :]).min(axis=2)
+    pb = p[np.arange(S), np.argmax(f, axis=1)]
+    x = np.empty((S, 2))
+    x[:, 0], x[:, 1] = pb, 1.0 - pb
+    return x, np.einsum("sj,sjb->sb", x, Q).min(axis=1)
+
+
+def two_column_strategies(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Optimal strategies ``(mu, lam)`` of one small game ``G`` with two columns, ``(K, 2)``, by enumeration.
+
+    The adversary plays ``lam = (q, 1 - q)``: its loss ``max_k (G[k, 1] + q (G[k, 0] - G[k, 1]))``
+    is convex and piecewise linear, minimized at ``q = 0``, ``q = 1`` or where two rows' lines
+    cross.  The team's problem ``max_mu min(mu^T G[:, 0], mu^T G[:, 1])`` is an LP with two
+    constraints besides the simplex, so some optimal ``mu`` has at most two positive entries (a
+    basic solution): the best single row or two-row mix (each at its ends or its crossing, as in
+    :func:`two_row_strategies`) is optimal.  ``O(K^3)`` float operations in plain Python (meant for
+    the few rows of a vertex game, where array calls cost more than the arithmetic); uncertified.
+    """
+    g = [(float(a), float(b)) for a, b in np.asarray(G, dtype=np.float64).tolist()]
+    K = len(g)
+    d = [a - b for a, b in g]                  # slopes in q (and in the team's mixing weight)
+    qs = [0.0, 1.0]
+    ts: list[tuple[float, int, int]] = []
+    for k in range(K):
+        for r in range(k + 1, K):
+            den = d[k] - d[r]
+            if den != 0.0:
+                qs.append(min(1.0, max(0.0, (g[r][1] - g[k][1]) / den)))
+                # team weight t on row k: t d_k + (1 - t) d_r = 0 equalizes the two columns
+                ts.append((min(1.0, max(0.0, -d[r] / den)), k, r))
+    q = min(qs, key=lambda q: max(b + q * dk for (_, b), dk in zip(g, d, strict=True)))
+    best, mu_k, mu_l, t_best = -math.inf, 0, 0, 1.0
+    for k in range(K):
+        v = min(g[k])
+        if v > best:
+            best, mu_k, mu_l, t_best = v, k, k, 1.0
+    for t, k, r in ts:
+        v = min(t * g[k][0] + (1 - t) * g[r][0], t * g[k][1] + (1 - t) * g[r][1])
+        if v > best:
+            best, mu_k, mu_l, t_best = v, k, r, t
+    mu = np.zeros(K)
+    mu[mu_k] += t_best
+    mu[mu_l] += 1.0 - t_best
+    return mu, np.array([q, 1.0 - q])
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(B: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The index pairs ``b < c`` of ``B`` columns (cached: the same few sizes recur)."""
+    b, c = np.triu_indices(B, k=1)
+    return b, c
 
 
 # ---------------------------------------------------------------------------- batched simplex

@@ -5,7 +5,8 @@ current ones on the stage ``Q_V(s)``: ``min_b g_b(x'(s)) >= min_b g_b(x(s))``, w
 ``g_b(x) = sum_a prod_i x_i(a_i) Q_V(s, a, b)``.  The closer ``x'(s)`` comes to the *global* stage
 optimum, the fewer certified sweeps (one global stage solve per state each) the outer loop needs.
 Here every stage of the sweep is improved at once, with NumPy arrays over states and the batched
-matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`):
+matrix-game simplex (:func:`teamgames.matrix_game.solve_matrix_games`; best-response games with
+two rows in closed form, :func:`teamgames.matrix_game.two_row_strategies`):
 
 * **Alternating best responses.**  With the other members fixed, member ``i``'s problem is the
   matrix game ``max_{x_i} min_b x_i^T R_i``, ``R_i(a_i, b) = sum_{a_{-i}} prod_{k != i} x_k(a_k)
@@ -33,7 +34,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..matrix_game import solve_matrix_games
+from ..matrix_game import solve_matrix_games, two_row_strategies
 
 __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
 
@@ -43,6 +44,8 @@ _PEAKS = 3
 _ZOOM_POINTS = 32
 _ZOOM_WIDTH = 1e-11
 _LOCAL_ROUNDS = 10
+#: Best-response games with two rows and at most this many columns are solved in closed form.
+_TWO_ROW_MAX_COLS = 32
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +94,20 @@ def _reduced(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], i: int)
     return np.einsum(",".join(subs) + "->z" + letters[i] + "y", *operands)
 
 
+def _best_responses(R: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An optimal row strategy of every matrix game ``R`` (shape ``(N, m, B)``) and its value.
+
+    Two-row games with few columns by enumeration (:func:`~teamgames.matrix_game.two_row_strategies`,
+    no pivots, rows ``(p, 1 - p)`` with ``0 <= p <= 1``), the others by the batched simplex (rows
+    normalized onto the simplex); either way the strategies are only candidates, and the value
+    returned is ``min_b x^T R[:, b]`` of the strategies returned (a float evaluation).
+    """
+    if R.shape[1] == 2 and R.shape[2] <= _TWO_ROW_MAX_COLS:
+        return two_row_strategies(R)
+    x = _simplex_rows(solve_matrix_games(R).team)
+    return x, np.einsum("nab,na->nb", R, x).min(axis=1)
+
+
 def _simplex_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
     x = np.clip(x, 0.0, None)
     total = x.sum(axis=1, keepdims=True)
@@ -115,7 +132,7 @@ def _local_search(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]], ro
         old = val
         for i in range(len(cur)):
             cand = list(cur)
-            cand[i] = _simplex_rows(solve_matrix_games(_reduced(Qt, cur, i)).team)
+            cand[i] = _best_responses(_reduced(Qt, cur, i))[0]
             val = _keep_better(cur, val, cand, _payoffs(Qt, cand).min(axis=1))
         if not np.any(val > old + 1e-13 * np.maximum(1.0, np.abs(old))):
             break
@@ -132,8 +149,7 @@ def _line_values(Q0: NDArray[np.float64], Q1: NDArray[np.float64], p: NDArray[np
     S, G = p.shape
     R = p[:, :, None, None] * Q0[:, None] + (1.0 - p[:, :, None, None]) * Q1[:, None]
     R = R.reshape(S * G, *Q0.shape[1:])
-    x = _simplex_rows(solve_matrix_games(R).team)
-    vals = np.einsum("nab,na->nb", R, x).min(axis=1)
+    x, vals = _best_responses(R)
     return x.reshape(S, G, -1), vals.reshape(S, G)
 
 
@@ -233,4 +249,7 @@ def adversary_mixes(Qt: NDArray[np.float64], xs: Sequence[NDArray[np.float64]]) 
     make the others indifferent.  Used only to form Newton points (never in a bound).
     """
     rows = np.concatenate([_reduced(Qt, xs, i) for i in range(len(xs))], axis=1)
+    if rows.shape[2] == 2 and rows.shape[1] <= _TWO_ROW_MAX_COLS:
+        # two adversary actions: its game, transposed and negated, has two rows
+        return _simplex_rows(two_row_strategies(-np.swapaxes(rows, 1, 2))[0])
     return solve_matrix_games(rows).adversary
