@@ -57,7 +57,7 @@ def _assert_same(serial: SolveResult, other: SolveResult) -> None:
 def test_two_processes_give_the_serial_result_on_a_random_sparse_game():
     game = tg.random_game(20, [2, 3], 3, gamma=0.9, successors=3, rng=1)
     serial = solve_decentralized(game)
-    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_batch=2))
+    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_batch=2, min_improve=2))
     assert serial.info["workers"] == {"backend": "serial", "dispatched": 0}
     assert par.info["workers"]["backend"] == "processes" and par.info["workers"]["dispatched"] > 0
     _assert_same(serial, par)
@@ -73,10 +73,56 @@ def test_two_processes_give_the_serial_result_on_the_chain():
     g = Fraction(9, 10)
     game = tg.chain(3, 4, 5, g)
     serial = solve_decentralized(game)
-    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_batch=1))
+    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_batch=1, min_improve=1))
     assert par.info["workers"]["dispatched"] > 0
     _assert_same(serial, par)
     assert serial.lower <= float(chain_dec_value(3, 4, 5, g)) <= serial.upper
+
+
+@pytest.mark.slow  # starts worker processes (several seconds)
+def test_two_processes_give_the_serial_result_on_a_lumped_pursuit():
+    # 3 x 3 pursuit lumps 576 states into 50 classes: the workers start during the lumping
+    # search and solve the quotient's stages and improvement blocks; the lifted result is the same
+    game = tg.pursuit_game(3, 3, pursuers=2, gamma=Fraction(9, 10))
+    serial = solve_decentralized(game)
+    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_batch=1, min_improve=1))
+    assert serial.info["lumping"]["classes"] < game.n_states
+    assert par.info["workers"]["backend"] == "processes" and par.info["workers"]["dispatched"] > 0
+    info = {k: v for k, v in par.info["lumping"].items() if k != "seconds"}
+    assert info == {k: v for k, v in serial.info["lumping"].items() if k != "seconds"}
+    for res in (serial, par):
+        res.info["lumping"].pop("seconds")
+    _assert_same(serial, par)
+    # an independent bound: product policies cannot beat the correlated team
+    assert serial.status == "optimal" and serial.lower <= solve_correlated(game).upper + 1e-9
+
+
+def test_the_certified_jobs_go_in_small_chunks_and_come_back_in_order():
+    from teamgames.decentralized.parallel import _chunks
+
+    jobs = list(range(37))
+    chunks = _chunks(jobs, 32)
+    assert len(chunks) == 32 and sorted(j for c in chunks for j in c) == jobs
+    assert all(c == jobs[i::32] for i, c in enumerate(chunks))
+    assert _chunks(jobs[:3], 32) == [[0], [1], [2]]
+
+
+@pytest.mark.slow  # starts worker processes (several seconds)
+def test_improvements_of_a_small_game_stay_in_this_process():
+    # 20 states < min_improve = 21: only the certified stages go out; with min_improve = 1 the
+    # improvement sweeps' blocks (two for 20 states) go out as well, and the result is the same
+    game = tg.random_game(20, [2, 3], 3, gamma=0.9, successors=3, rng=1)
+    here = solve_decentralized(game, max_iter=3, workers=Workers(n_jobs=2, min_batch=1, min_improve=21))
+    out = solve_decentralized(game, max_iter=3, workers=Workers(n_jobs=2, min_batch=1, min_improve=1))
+    improve_sweeps = out.info["sweeps"]["improve"]
+    assert improve_sweeps > 0
+    assert out.info["workers"]["dispatched"] - here.info["workers"]["dispatched"] == 2 * improve_sweeps
+    _assert_same(here, out)
+
+
+def test_min_improve_is_checked():
+    with pytest.raises(ParameterError, match="min_improve"):
+        Workers(n_jobs=2, min_improve=0)
 
 
 def test_a_small_game_stays_in_this_process():

@@ -197,7 +197,7 @@ class PolicyIteration:
         """The uncertified step of every state, in blocks of states improved at once
         (:func:`.improve.improve_batch`); the blocks are the same whatever the workers, so the
         answers are too; they go to the workers when the game has at least
-        :attr:`~.parallel.Workers.min_batch` states."""
+        :attr:`~.parallel.Workers.min_improve` states."""
         S = Qt.shape[0]
         # at least two blocks (a sweep can use two workers), else blocks of at most _BLOCK states;
         # the split depends on the number of states only
@@ -205,7 +205,8 @@ class PolicyIteration:
         size = -(-S // n_blocks)
         jobs = [ImproveBlockJob(Qt[lo:lo + size], tuple(m[lo:lo + size] for m in margs), self.stage_target,
                                 self.accelerate, self.use_exact) for lo in range(0, S, size)]
-        answers = [a for block in self.pool.run(improve_block_jobs, jobs, units=S) for a in block]
+        blocks = self.pool.run(improve_block_jobs, jobs, units=S, minimum=self.pool.workers.min_improve)
+        answers = [a for block in blocks for a in block]
         ys = np.array([a.mix if a.mix is not None else np.full(Qt.shape[-1], 1.0 / Qt.shape[-1])
                        for a in answers])
         return [a.strategies for a in answers], ys

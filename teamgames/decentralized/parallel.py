@@ -13,11 +13,18 @@ workers gives the same values, bounds, strategies, statuses and node counts as t
 A :class:`StagePool` is opened by one solve and closed at its end: local processes (joblib's
 loky, ``n_jobs``) or a Dask distributed scheduler (``scheduler``, an address checked and connected
 with the bounds of :mod:`teamgames.workers`).  Batches of fewer than :attr:`Workers.min_batch`
-solves run in the parent: starting and feeding workers costs more than a few small stages.
+solves run in the parent: starting and feeding workers costs more than a few small stages, and
+an uncertified sweep goes to the workers only with at least :attr:`Workers.min_improve` states
+(measured on pursuit 5 x 5, 989 classes: a sweep's batched improvement takes about 0.15 s in
+one process and longer on two, the exact strategies pickled back and forth).  The certified
+jobs of a sweep are sent in many small chunks (a few stages cost most of a sweep, and many
+chunks spread them over the workers), and :func:`start_workers` starts the processes in the
+background while the parent does serial work (the lumping search).
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence, TypeVar
@@ -36,7 +43,7 @@ from .stage import solve_stage_decentralized
 
 __all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
            "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
-           "correlated_upper_bounds", "one_blas_thread"]
+           "correlated_upper_bounds", "one_blas_thread", "start_workers"]
 
 #: threadpoolctl's controller and the number of imported modules when it scanned the libraries.
 _BLAS: list[Any] = []
@@ -79,12 +86,15 @@ class Workers:
         Seconds to connect to ``scheduler`` and get its first answer.
     min_batch
         Fewer solves than this in one sweep run in this process.
+    min_improve
+        An uncertified sweep of fewer states than this runs in this process.
     """
 
     n_jobs: int = 1
     scheduler: str | None = None
     connect_timeout: float = 10.0
     min_batch: int = 16
+    min_improve: int = 4096
 
     def __post_init__(self) -> None:
         if self.scheduler is None:
@@ -100,6 +110,7 @@ class Workers:
         except FormatError as exc:  # a solver option: refused as the options contract refuses
             raise ParameterError(str(exc)) from None
         check_count(self.min_batch, "min_batch")
+        check_count(self.min_improve, "min_improve")
 
     @property
     def serial(self) -> bool:
@@ -335,25 +346,25 @@ class StagePool:
             return "dask"
         return "serial" if self.workers.serial else "processes"
 
-    def _chunks(self, jobs: Sequence[_Job], n_workers: int) -> list[list[_Job]]:
-        n = max(1, min(len(jobs), 4 * n_workers))
-        return [list(jobs[i::n]) for i in range(n)]
-
     def map(self, jobs: Sequence[StageJob]) -> list[StageAnswer]:
-        """The answers of certified stage ``jobs``, in order (:func:`solve_stage_jobs`)."""
-        return self.run(solve_stage_jobs, jobs)
+        """The answers of certified stage ``jobs``, in order (:func:`solve_stage_jobs`), in chunks
+        of a few stages each: a sweep's cost is mostly a few hard stages, which many small chunks
+        spread over the workers."""
+        return self.run(solve_stage_jobs, jobs, per_worker=16)
 
     def run(self, fn: Callable[[Sequence[_Job]], list[_Answer]], jobs: Sequence[_Job], *,
-            units: int | None = None) -> list[_Answer]:
+            units: int | None = None, minimum: int | None = None, per_worker: int = 4) -> list[_Answer]:
         """``fn`` over chunks of ``jobs``, answers in the jobs' order; here when the batch has fewer
-        than :attr:`Workers.min_batch` units of work (``units``, default: one per job; a job that
-        is a block of states counts its states)."""
-        if self.workers.serial or (len(jobs) if units is None else units) < self.workers.min_batch:
+        than ``minimum`` (default :attr:`Workers.min_batch`) units of work (``units``, default: one
+        per job; a job that is a block of states counts its states).  At most ``per_worker``
+        chunks per worker, job ``k`` in chunk ``k mod n``."""
+        least = self.workers.min_batch if minimum is None else minimum
+        if self.workers.serial or (len(jobs) if units is None else units) < least:
             return fn(jobs)
         self.dispatched += len(jobs)
         if self._client is not None:
             n_workers = max(1, len(self._client.scheduler_info().get("workers", {})))
-            chunks = self._chunks(jobs, n_workers)
+            chunks = _chunks(jobs, n_workers * per_worker)
             futures = self._client.map(fn, chunks, pure=False)
             parts = self._client.gather(futures)
         else:
@@ -362,7 +373,7 @@ class StagePool:
             n_workers = cpu_count() if self.workers.n_jobs == -1 else self.workers.n_jobs
             if self._parallel is None:  # kept open for the solve: the workers are started once
                 self._parallel = Parallel(n_jobs=self.workers.n_jobs, backend="loky").__enter__()
-            chunks = self._chunks(jobs, n_workers)
+            chunks = _chunks(jobs, n_workers * per_worker)
             parts = self._parallel(delayed(fn)(c) for c in chunks)
         # chunk i holds jobs i, i + n, i + 2n, ...: put the answers back in the jobs' order
         out: list[_Answer | None] = [None] * len(jobs)
@@ -373,3 +384,44 @@ class StagePool:
         if any(a is None for a in out):  # pragma: no cover - a backend that lost a result
             raise SolverError("decentralized stage: a worker returned fewer answers than jobs")
         return [a for a in out if a is not None]
+
+
+def _chunks(jobs: Sequence[_Job], n: int) -> list[list[_Job]]:
+    """``jobs`` in at most ``n`` chunks, job ``k`` in chunk ``k mod n`` (neighbours apart)."""
+    n = max(1, min(len(jobs), n))
+    return [list(jobs[i::n]) for i in range(n)]
+
+
+def _ready() -> int:
+    """A worker's first task: its process started and this module (and the solvers) imported."""
+    import os
+
+    return os.getpid()
+
+
+def start_workers(workers: Workers, states: int) -> threading.Thread | None:
+    """Start the local worker processes of ``workers`` in a background thread for a game of
+    ``states`` states (None: nothing started, also when ``states < workers.min_improve``, a game
+    whose sweeps may not need the workers at all).
+
+    joblib's loky executor is reused by every ``Parallel`` of the same size, so the processes a
+    :class:`StagePool` opened later uses are these, already running with the solver imported.
+    The thread only starts processes: a failure there is left to the pool's own first call,
+    which raises it.  Join the thread before the pool is used.
+    """
+    if workers.scheduler is not None or workers.serial or states < workers.min_improve:
+        return None
+
+    def warm() -> None:
+        from joblib import Parallel, cpu_count, delayed
+
+        n = cpu_count() if workers.n_jobs == -1 else workers.n_jobs
+        try:
+            with Parallel(n_jobs=workers.n_jobs, backend="loky") as parallel:
+                parallel(delayed(_ready)() for _ in range(n))
+        except Exception:  # noqa: BLE001 - the pool's own first call raises the same failure
+            return
+
+    thread = threading.Thread(target=warm, name="teamgames-start-workers", daemon=True)
+    thread.start()
+    return thread

@@ -59,7 +59,7 @@ from .acyclic import DecentralizedOptions, solve_decentralized_acyclic
 from .iteration import PolicyIteration
 from .lp import EPS
 from .lumping import find_lumping, lift_result
-from .parallel import StagePool, Workers, one_blas_thread
+from .parallel import StagePool, Workers, one_blas_thread, start_workers
 from .stage import DEFAULT_MAX_NODES
 from .store import StageCache, StageStore
 
@@ -217,7 +217,10 @@ def _solve_lumped(game: TeamGame, opts: DecentralizedOptions, t0: float, **optio
     The quotient is solved with the checked options ``opts`` (the time limit less the search's
     time) and :func:`solve_decentralized`'s other ``options``.
     """
+    starting = start_workers(options["workers"], game.n_states)  # the processes start while the search runs
     lumping = find_lumping(game)
+    if starting is not None:
+        starting.join()
     if lumping is None:
         return None
     found = time.perf_counter() - t0
