@@ -15,8 +15,8 @@ loky, ``n_jobs``) or a Dask distributed scheduler (``scheduler``, an address che
 with the bounds of :mod:`teamgames.workers`).  Batches of fewer than :attr:`Workers.min_batch`
 solves run in the parent: starting and feeding workers costs more than a few small stages, and
 an uncertified sweep goes to the workers only with at least :attr:`Workers.min_improve` states
-(measured on pursuit 5 x 5, 989 classes: a sweep's batched improvement takes about 0.15 s in
-one process and longer on two, the exact strategies pickled back and forth).  The certified
+(measured on pursuit 5 x 5, 989 classes: a sweep's batched improvement took about 0.25 s in
+one process and 0.38 s on two workers, its strategies, Fractions, pickled back and forth).  The certified
 jobs of a sweep are sent in many small chunks (a few stages cost most of a sweep, and many
 chunks spread them over the workers), and :func:`start_workers` starts the processes in the
 background while the parent does serial work (the lumping search).
