@@ -151,7 +151,8 @@ def test_a_stage_job_does_not_depend_on_what_ran_before_it():
 def test_two_processes_give_the_serial_result_on_a_60_state_game():
     game = tg.random_game(60, [2, 3], 3, gamma=0.9, successors=3, rng=1)
     serial = solve_decentralized(game)
-    par = solve_decentralized(game, n_jobs=2)
+    # its certified sweeps have fewer than min_batch stages to solve: the improvement sweeps go out
+    par = solve_decentralized(game, workers=Workers(n_jobs=2, min_improve=16))
     assert par.info["workers"]["dispatched"] > 0
     _assert_same(serial, par)
 
@@ -163,7 +164,8 @@ def test_a_dask_cluster_gives_the_serial_result():
     serial = solve_decentralized(game, workers=Workers(min_batch=2))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
                                   host="127.0.0.1", dashboard_address=None) as cluster:
-        par = solve_decentralized(game, workers=Workers(scheduler=cluster.scheduler_address, min_batch=2))
+        par = solve_decentralized(game, workers=Workers(scheduler=cluster.scheduler_address, min_batch=2,
+                                                               min_improve=2))
     assert par.info["workers"]["backend"] == "dask" and par.info["workers"]["dispatched"] > 0
     _assert_same(serial, par)
 

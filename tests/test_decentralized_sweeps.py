@@ -135,7 +135,8 @@ def test_improvement_blocks_on_two_processes_give_the_serial_result():
 
     game = tg.random_game(600, [2, 3], 3, gamma=0.9, successors=3, rng=2)
     serial = dec.solve_decentralized(game, tol=1e-6)
-    par = dec.solve_decentralized(game, tol=1e-6, n_jobs=2)
+    # below Workers.min_improve the improvement would stay in this process: ask for it to go out
+    par = dec.solve_decentralized(game, tol=1e-6, workers=dec.Workers(n_jobs=2, min_improve=16))
     assert serial.info["sweeps"]["improve"] > 0
     assert par.info["workers"]["dispatched"] >= 3 * serial.info["sweeps"]["improve"]
     _assert_same(serial, par)
