@@ -17,7 +17,8 @@ the longest discounted expected duration of play from ``s`` (every row's ending 
     ``V* <= U + delta (h - 1)``.
 
 Any ``h`` with ``1 + gamma max (P h) <= h`` will do (the inequality is all the derivation uses).
-With no row ending the game ``h = 1 / (1 - gamma)`` and the bound is the contraction bound; on a
+With no row ending the game ``h = 1 / (1 - gamma)`` and the bound is the contraction bound
+(:func:`duration_bound` then returns that horizon at once, without a solve); on a
 game that surely ends (its positive-probability graph acyclic) ``h`` is at most its longest path
 for every ``gamma <= 1``, and the bound stays finite at ``gamma = 1 - 1e-9``.  The mirror
 argument (``W = V - delta' h``, ``delta' = max_s (V - L)^+`` for stage lower bounds ``L <= T V``)
@@ -69,6 +70,17 @@ def _verified(game: TeamGame, h: NDArray[np.float64]) -> bool:
     return bool(np.all(lhs * (1.0 + (k + 4) * 2 * UNIT_ROUNDOFF) <= h))
 
 
+def _never_ends(game: TeamGame) -> bool:
+    """Whether every state has an action profile whose row keeps all its mass (sums to one up to
+    the rounding of ``k`` terms): then the policy playing those rows never ends, its discounted
+    duration is ``1 / (1 - gamma)`` everywhere, and no ``h`` below that horizon exists."""
+    S = game.n_states
+    P = game.transition_matrix
+    k = int(np.max(np.diff(P.indptr))) if P.shape[0] else 0
+    kept = np.asarray(P.sum(axis=1)).reshape(S, -1).max(axis=1)
+    return bool(np.all(kept >= 1.0 - (k + 2) * UNIT_ROUNDOFF))
+
+
 def _longest_duration(game: TeamGame) -> NDArray[np.float64] | None:
     """``h = 1 + gamma max_rows P h`` by policy iteration on the duration MDP (every agent
     maximizing the discounted number of steps); None if a solve fails (a probability-one cycle at
@@ -106,8 +118,8 @@ def duration_bound(game: TeamGame) -> NDArray[np.float64]:
     S = game.n_states
     gamma = float(game.discount)
     plain = np.full(S, np.inf if gamma >= 1.0 else (1.0 / (1.0 - gamma)) * (1 + _INFLATE))
-    if S == 0:
-        return plain
+    if S == 0 or (gamma < 1.0 and _never_ends(game)):
+        return plain  # some profile keeps every state's mass: the horizon is the longest duration
     h = _longest_duration(game)
     if h is None:
         return plain

@@ -430,7 +430,9 @@ def test_polish_never_lowers_the_incumbent():
 
 # ============================================================================ the stage-certificate store
 def test_stage_store_reuse_is_identical_to_a_fresh_solve():
-    game = tg.chain(2, 3, 2, Fraction(1, 2))
+    # three actions per member: no member with two actions, so no stage is certified by the
+    # interval bisection of a two-action member and every stage goes to the store
+    game = tg.chain(3, 3, 2, Fraction(1, 2))
     store = dec.StageStore()
     fresh = dec.solve_decentralized(game, store=store)
     again = dec.solve_decentralized(game, store=store)   # every stage now comes from the store
@@ -444,9 +446,9 @@ def test_stage_store_reuse_is_identical_to_a_fresh_solve():
         for a, b in zip(res.team_policy.marginals, fresh.team_policy.marginals, strict=True):
             assert np.array_equal(np.asarray(a), np.asarray(b))
     # another discount of the same chain: its stages are affine images of the same stage
-    other = dec.solve_decentralized(tg.chain(2, 3, 2, Fraction(3, 4)), store=store)
+    other = dec.solve_decentralized(tg.chain(3, 3, 2, Fraction(3, 4)), store=store)
     assert other.info["stage_solves"] == 0
-    assert other.lower <= float(chain_dec_value(2, 3, 2, Fraction(3, 4))) <= other.upper
+    assert other.lower <= float(chain_dec_value(3, 3, 2, Fraction(3, 4))) <= other.upper
 
 
 def test_stage_store_is_bounded_and_keeps_only_tight_entries_across_solves():

@@ -167,19 +167,26 @@ class _Best:
 
 
 def _refine(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.float64],
-            b: NDArray[np.float64], best: _Best) -> None:
+            b: NDArray[np.float64], best: _Best, tol: float = 0.0) -> None:
     """Zoom in on the best value of ``val(R(p))`` on ``[a, b]`` per row, all rows at once.
 
     Each level evaluates :data:`_ZOOM_POINTS` evenly spaced points of every row's bracket in one
     batched simplex call and keeps the two spacings around the best point, so the bracket shrinks
     by a factor ``(_ZOOM_POINTS + 1) / 2`` per call (a golden-section step shrinks it by 1.618 per
-    call); the levels stop when the bracket is below :data:`_ZOOM_WIDTH`.  Like golden section it
-    finds the maximum of a unimodal function on the bracket, and it tries more points besides.
+    call); the levels stop when the bracket is below :data:`_ZOOM_WIDTH`, or, with ``tol > 0``,
+    when no row's next level can gain more than ``tol / 8``: ``val(R(p))`` is ``L``-Lipschitz in
+    ``p`` with ``L = max |Q0 - Q1|`` (a matrix game's value moves by at most the largest change of
+    an entry), and every point of a bracket lies within one spacing ``h`` of the best point, so
+    further levels gain at most ``L h``.  Like golden section it finds the maximum of a unimodal
+    function on the bracket, and it tries more points besides.
     """
     t = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    lip = np.abs(Q0 - Q1).reshape(Q0.shape[0], -1).max(axis=1)
+    with np.errstate(divide="ignore"):
+        enough = np.maximum(_ZOOM_WIDTH, (_ZOOM_POINTS + 1) * (tol / 8) / lip)
     while True:
         width = b - a
-        if not np.any(width > _ZOOM_WIDTH):
+        if not np.any(width > enough):
             return
         p = a[:, None] + width[:, None] * t[None, :]
         xs_, vs = _line_values(Q0, Q1, p)
@@ -190,12 +197,13 @@ def _refine(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.floa
         a, b = np.maximum(a, p[rows, j] - h), np.minimum(b, p[rows, j] + h)
 
 
-def _scan_two_action_member(Qt: NDArray[np.float64], k: int
+def _scan_two_action_member(Qt: NDArray[np.float64], k: int, tol: float = 0.0
                             ) -> tuple[list[NDArray[np.float64]], NDArray[np.float64]]:
     """``max_p val(R(p))`` per state for the two-action member ``k`` of a team of two.
 
     A grid over ``p``, then a batched zoom (:func:`_refine`) around each of the ``_PEAKS`` best local maxima
-    of the grid (a kink peak between two grid points can score below a smooth rise elsewhere).
+    of the grid (a kink peak between two grid points can score below a smooth rise elsewhere),
+    each zoom to ``tol / 8`` of its bracket's maximum (``tol = 0``: to :data:`_ZOOM_WIDTH`).
     """
     S = Qt.shape[0]
     Q0, Q1 = np.take(Qt, 0, axis=1 + k), np.take(Qt, 1, axis=1 + k)
@@ -208,7 +216,8 @@ def _scan_two_action_member(Qt: NDArray[np.float64], k: int
     g = order.reshape(-1)
     best = _Best(grid[rows, g].copy(), xo[rows, g], vals[rows, g])
     step = 1.0 / (_GRID - 1)
-    _refine(Q0[rows], Q1[rows], np.clip(best.p - step, 0.0, 1.0), np.clip(best.p + step, 0.0, 1.0), best)
+    _refine(Q0[rows], Q1[rows], np.clip(best.p - step, 0.0, 1.0), np.clip(best.p + step, 0.0, 1.0),
+            best, tol)
     pick = np.arange(S) * _PEAKS + np.argmax(best.v.reshape(S, _PEAKS), axis=1)
     xk = np.stack([best.p[pick], 1.0 - best.p[pick]], axis=1)
     profile = [xk, best.x[pick]] if k == 0 else [best.x[pick], xk]
@@ -216,12 +225,13 @@ def _scan_two_action_member(Qt: NDArray[np.float64], k: int
 
 
 def improve_batch(Qt: NDArray[np.float64], incumbents: Sequence[NDArray[np.float64]], *,
-                  mixes: bool) -> BatchImprovement:
+                  mixes: bool, tol: float = 0.0) -> BatchImprovement:
     """Improve every state's strategies on its stage ``Qt[s]`` (shape ``(S, m_1, .., m_T, B)``).
 
     Alternating best responses from the incumbents; for a team of two with a two-action member
     (:func:`batch_improvable`) also the scan over that member's probability, followed by best
-    responses from its best point.  ``mixes`` asks for the adversary mixes (Newton points).
+    responses from its best point.  ``mixes`` asks for the adversary mixes (Newton points);
+    ``tol > 0`` (payoff units) lets the scan's zoom stop once it cannot gain ``tol / 8`` more.
     """
     inc = [_simplex_rows(np.asarray(x, dtype=np.float64)) for x in incumbents]
     best = list(inc)
@@ -230,7 +240,7 @@ def improve_batch(Qt: NDArray[np.float64], incumbents: Sequence[NDArray[np.float
     best_val = _keep_better(best, best_val, cand, val)
     dims = Qt.shape[1:-1]
     if batch_improvable(dims):
-        scan, val = _scan_two_action_member(Qt, list(dims).index(2))
+        scan, val = _scan_two_action_member(Qt, list(dims).index(2), tol)
         cand, val = _local_search(Qt, scan, 2)
         best_val = _keep_better(best, best_val, cand, val)
     S, B = Qt.shape[0], Qt.shape[-1]

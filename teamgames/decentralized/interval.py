@@ -11,12 +11,33 @@ so every joint play of the interval is a mixture ``z`` of the ``2m`` rows ``(a, 
 and ``(b, 1-b) \\otimes e_j``, and the stage value restricted to the interval is at most the value
 of the ``2m x B`` matrix game ``G_{[a,b]}`` with those rows (the vertex game of the interval; Basilico
 et al. 2017 and Zhang & An 2020 branch over one member's simplex with an LP in each leaf).  That
-value has an LP certificate (:func:`~.parallel.correlated_upper_bounds`).  The intervals of ``[0,
-1]`` are bisected, in every state at once (one batched simplex per round over all open intervals),
-until each interval's bound is at most the ``level`` asked for (the value of the strategies in hand
-plus the tolerance): then ``max`` over the intervals' bounds is a proven upper bound on the stage
-value within the tolerance of those strategies.  A state whose intervals do not all close within
-the round and interval limits is left to the general stage solver.
+value has an LP certificate (:func:`~.parallel.correlated_upper_bounds`).
+
+That bound holds one adversary mix over the whole interval, so it exceeds the interval's maximum
+by an amount of the order of its width, and at a smooth interior peak of the stage value the
+intervals near the peak would have to shrink to the tolerance itself.  A second bound lets the
+mix move with ``p``: for adversary mixes ``y_a, y_b`` (any two will do; here those of the games
+``R(a)`` and ``R(b)``, ``R(p) = p Q_{k=0} + (1 - p) Q_{k=1}`` the other member's game) and ``p = a
++ t (b - a)``, the mix ``y(t) = y_a + t (y_b - y_a)`` is a distribution, and for any fixed mix the
+team's value is at most its best reply, so
+
+.. math::
+
+    \\max_{p \\in [a, b]} \\mathrm{val}\\, R(p) \\le \\max_j \\max_{t \\in [0, 1]} \\big(R(p(t))\\,
+    y(t)\\big)_j, \\qquad \\big(R(p(t))\\, y(t)\\big)_j = c_{0j} + c_{1j} t + c_{2j} t^2,
+
+with ``c_0 = R_a y_a``, ``c_1 = R_a (y_b - y_a) + (R_b - R_a) y_a`` and ``c_2 = (R_b - R_a) (y_b
+- y_a)``, a quadratic whose maximum on ``[0, 1]`` is at an end or at ``t = -c_1 / (2 c_2)``.
+Where the optimal mix moves smoothly with ``p`` this bound exceeds the interval's maximum by the
+order of the width squared, so the intervals around a smooth peak close once their width is of
+the order of the square root of the tolerance, and their number stays bounded.  Each interval
+takes the smaller of the two bounds (:func:`_moving_mix_bounds`).
+
+The intervals of ``[0, 1]`` are bisected, in every state at once (batched solves per round over
+all open intervals), until each interval's bound is at most the ``level`` asked for (the value of
+the strategies in hand plus the tolerance): then ``max`` over the intervals' bounds is a proven
+upper bound on the stage value within the tolerance of those strategies.  A state whose intervals
+do not all close within the round and interval limits is left to the general stage solver.
 
 References
 ----------
@@ -32,7 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .lp import EPS
-from .parallel import correlated_upper_bounds
+from .parallel import adversary_mix_estimates, correlated_upper_bounds
 
 __all__ = ["interval_upper_bounds"]
 
@@ -61,9 +82,10 @@ def interval_upper_bounds(Qt: NDArray[np.float64], k: int, level: NDArray[np.flo
     for _ in range(_MAX_ROUNDS):
         if st.size == 0:
             break
-        G = np.concatenate([a[:, None, None] * Q0[st] + (1 - a)[:, None, None] * Q1[st],
-                            b[:, None, None] * Q0[st] + (1 - b)[:, None, None] * Q1[st]], axis=1)
-        bound = correlated_upper_bounds(G) + margin[st]
+        Ra = a[:, None, None] * Q0[st] + (1 - a)[:, None, None] * Q1[st]
+        Rb = b[:, None, None] * Q0[st] + (1 - b)[:, None, None] * Q1[st]
+        bound = correlated_upper_bounds(np.concatenate([Ra, Rb], axis=1)) + margin[st]
+        bound = np.minimum(bound, _moving_mix_bounds(Ra, Rb) + margin[st])
         close = bound <= level[st]
         np.maximum.at(leaf, st[close], bound[close])
         st, a, b = st[~close], a[~close], b[~close]
@@ -78,3 +100,32 @@ def interval_upper_bounds(Qt: NDArray[np.float64], k: int, level: NDArray[np.flo
     top = Qt.reshape(S, -1).max(axis=1)
     upper = np.where(closed, np.minimum(leaf, top), top)
     return upper, closed
+
+
+def _moving_mix_bounds(Ra: NDArray[np.float64], Rb: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``max_j max_t (R(t) y(t))_j`` per interval (module docstring), rounded up.
+
+    ``Ra, Rb`` (shape ``(n, m, B)``) are the other member's games at the interval's ends, formed in
+    floats (their rounding is the caller's ``margin``).  With ``M = max |R|``: the three
+    coefficients are sums of at most ``B`` products of entries of size ``M`` (``2 M`` for the
+    differences) and mix weights of total at most ``2``, each within ``4 (B + 3) eps M`` of its
+    exact value for the float mixes, so the quadratic's maximum on ``[0, 1]`` moves by at most
+    ``12 (B + 3) eps M``; its closed form costs ``12 eps M`` more (the vertex is used only where
+    ``|c_1| < 2 |c_2|``, so ``c_1^2 / (4 |c_2|) < |c_1| / 2 <= 2 M``); and the mixes, normalized
+    in floats, sum to one within ``B eps``, which a distribution's reply differs from by at most
+    ``2 B eps M``.  The margin added is twice the sum.
+    """
+    n, _, B = Ra.shape
+    ya = adversary_mix_estimates(Ra)
+    yb = adversary_mix_estimates(Rb)
+    dR, dy = Rb - Ra, yb - ya
+    c0 = np.einsum("njb,nb->nj", Ra, ya)
+    c1 = np.einsum("njb,nb->nj", Ra, dy) + np.einsum("njb,nb->nj", dR, ya)
+    c2 = np.einsum("njb,nb->nj", dR, dy)
+    top = np.maximum(c0, c0 + c1 + c2)                                 # the two ends
+    inner = (c2 < 0) & (np.abs(c1) < -2 * c2)                          # a vertex inside (0, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        peak = np.where(inner, c0 - c1 * c1 / (4 * np.where(inner, c2, -1.0)), -np.inf)
+    M = np.maximum(np.maximum(np.abs(Ra).reshape(n, -1).max(axis=1),
+                              np.abs(Rb).reshape(n, -1).max(axis=1)), 1e-300)
+    return np.maximum(top, peak).max(axis=1) + 2 * (12 * (B + 3) + 12 + 2 * B) * EPS * M

@@ -43,7 +43,7 @@ from .stage import solve_stage_decentralized
 
 __all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
            "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
-           "correlated_upper_bounds", "one_blas_thread", "start_workers"]
+           "adversary_mix_estimates", "correlated_upper_bounds", "one_blas_thread", "start_workers"]
 
 #: threadpoolctl's controller and the number of imported modules when it scanned the libraries.
 _BLAS: list[Any] = []
@@ -183,18 +183,13 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     return StageAnswer(sol.upper, max(sol.gap, 0.0), xs, Status(sol.status), int(sol.nodes))
 
 
-def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Proven upper bounds on ``val_dec(Q[s])`` for stages ``Q`` of shape ``(S, J, B)``: the correlated bound.
+def adversary_mix_estimates(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """An adversary mix per stage of ``Q`` (shape ``(S, J, B)``), rows summing to one within ``B eps``.
 
-    Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
-    ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is the
-    stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
-    once; where it does not finish, the uniform mix, a looser bound that is just as sound; with two
-    adversary actions the closed form :func:`~teamgames.matrix_game.two_row_strategies` of the
-    adversary's game, any mix being sound).  The
-    float product is within ``(B + 2) eps max|Q|`` of the exact one and the normalized ``y`` sums
-    to one within ``B eps``, so the margin below makes each bound hold for the exact distribution
-    ``y``.  The bound never exceeds ``max Q``.
+    The stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
+    once; where it does not finish, the uniform mix; with two adversary actions the closed form
+    :func:`~teamgames.matrix_game.two_row_strategies` of the adversary's game).  Every bound that
+    uses them holds for any mix: they only decide how tight it is.
     """
     from ..matrix_game import simplex_batch, two_row_strategies
 
@@ -205,7 +200,19 @@ def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
     total = y.sum(axis=1, keepdims=True)
     ok = finished[:, None] & np.isfinite(total) & (total > 0)
-    y = np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
+    return np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
+
+
+def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Proven upper bounds on ``val_dec(Q[s])`` for stages ``Q`` of shape ``(S, J, B)``: the correlated bound.
+
+    Product play is one correlated play, so ``val_dec(Q) <= val_cor(Q)``, and for any adversary mix
+    ``y`` the correlated value is at most the team's best reply ``max_j (Q y)_j``; ``y`` is
+    :func:`adversary_mix_estimates`'s.  The float product is within ``(B + 2) eps max|Q|`` of the
+    exact one and the normalized ``y`` sums to one within ``B eps``, so the margin below makes
+    each bound hold for the exact distribution ``y``.  The bound never exceeds ``max Q``.
+    """
+    y = adversary_mix_estimates(Q)
     B = Q.shape[2]
     scale = np.maximum(np.abs(Q).max(axis=(1, 2)), 1e-300)
     upper = np.einsum("sjb,sb->sj", Q, y).max(axis=1) + 4 * (2 * B + 4) * EPS * scale
@@ -289,7 +296,8 @@ class ImproveBlockJob:
 
     ``stages`` has shape ``(n, m_1, .., m_T, B)``, ``incumbents`` one ``(n, m_i)`` array per
     member; ``exact`` asks for small-denominator strategies chosen by their exact value (rational
-    games), else the floats' own binary values; ``tol`` is the tolerance of that choice.
+    games), else the floats' own binary values; ``tol`` is the tolerance of that choice and of
+    the improvement's own search (payoff units).
     """
 
     stages: NDArray[np.float64]
@@ -307,7 +315,7 @@ def improve_block_jobs(jobs: Sequence[ImproveBlockJob]) -> list[tuple[ImproveAns
     out = []
     with one_blas_thread():
         for job in jobs:
-            res = improve_batch(job.stages, job.incumbents, mixes=job.mix)
+            res = improve_batch(job.stages, job.incumbents, mixes=job.mix, tol=job.tol)
             block = []
             for s in range(job.stages.shape[0]):
                 xs = [x[s] for x in res.strategies]
