@@ -55,7 +55,8 @@ from .errors import GameValidationError, SolverError
 from .options import check_choice
 from .results import StageSolution
 
-__all__ = ["BACKENDS", "STAGE_GAP_RTOL", "BatchStageSolution", "normalize_rows", "solve_matrix_games",
+__all__ = ["BACKENDS", "STAGE_GAP_RTOL", "BatchStageSolution", "adversary_mix_estimates", "normalize_rows",
+           "solve_matrix_games",
            "solve_matrix_game", "two_column_strategies", "two_row_strategies"]
 
 BACKENDS = ("simplex", "highs", "clarabel")
@@ -189,6 +190,24 @@ def two_column_strategies(G: NDArray[np.float64]) -> tuple[NDArray[np.float64], 
     mu[mu_k] += t_best
     mu[mu_l] += 1.0 - t_best
     return mu, np.array([q, 1.0 - q])
+
+
+def adversary_mix_estimates(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """An adversary mix per stage of ``Q`` (shape ``(S, J, B)``), rows summing to one within ``B eps``.
+
+    The stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
+    once; where it does not finish, the uniform mix; with two adversary actions the closed form
+    :func:`~teamgames.matrix_game.two_row_strategies` of the adversary's game).  Every bound that
+    uses them holds for any mix: they only decide how tight it is.
+    """
+    if Q.shape[2] == 2 and Q.shape[1] <= 32:  # two adversary actions: its mix in closed form
+        y, finished = two_row_strategies(-np.swapaxes(Q, 1, 2))[0], np.ones(Q.shape[0], dtype=bool)
+    else:
+        _, y, finished = simplex_batch(Q)
+    y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
+    total = y.sum(axis=1, keepdims=True)
+    ok = finished[:, None] & np.isfinite(total) & (total > 0)
+    return np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
 
 
 @functools.lru_cache(maxsize=64)

@@ -52,8 +52,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..matrix_game import adversary_mix_estimates
 from .lp import EPS
-from .parallel import adversary_mix_estimates, correlated_upper_bounds
+from .parallel import correlated_upper_bounds
 
 __all__ = ["interval_upper_bounds"]
 

@@ -43,7 +43,7 @@ from .stage import solve_stage_decentralized
 
 __all__ = ["Workers", "StageJob", "StageAnswer", "ImproveJob", "ImproveAnswer", "ImproveBlockJob", "StagePool",
            "solve_stage_job", "solve_stage_jobs", "improve_stage_jobs", "improve_block_jobs",
-           "adversary_mix_estimates", "correlated_upper_bounds", "one_blas_thread", "start_workers"]
+           "correlated_upper_bounds", "one_blas_thread", "start_workers"]
 
 #: threadpoolctl's controller and the number of imported modules when it scanned the libraries.
 _BLAS: list[Any] = []
@@ -183,26 +183,6 @@ def solve_stage_job(job: StageJob) -> StageAnswer:
     return StageAnswer(sol.upper, max(sol.gap, 0.0), xs, Status(sol.status), int(sol.nodes))
 
 
-def adversary_mix_estimates(Q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """An adversary mix per stage of ``Q`` (shape ``(S, J, B)``), rows summing to one within ``B eps``.
-
-    The stage LP's (the batched simplex, :func:`teamgames.matrix_game.simplex_batch`, all states at
-    once; where it does not finish, the uniform mix; with two adversary actions the closed form
-    :func:`~teamgames.matrix_game.two_row_strategies` of the adversary's game).  Every bound that
-    uses them holds for any mix: they only decide how tight it is.
-    """
-    from ..matrix_game import simplex_batch, two_row_strategies
-
-    if Q.shape[2] == 2 and Q.shape[1] <= 32:  # two adversary actions: its mix in closed form
-        y, finished = two_row_strategies(-np.swapaxes(Q, 1, 2))[0], np.ones(Q.shape[0], dtype=bool)
-    else:
-        _, y, finished = simplex_batch(Q)
-    y = np.clip(np.asarray(y, dtype=np.float64), 0.0, None)
-    total = y.sum(axis=1, keepdims=True)
-    ok = finished[:, None] & np.isfinite(total) & (total > 0)
-    return np.where(ok, y / np.where(ok, total, 1.0), 1.0 / Q.shape[2])
-
-
 def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Proven upper bounds on ``val_dec(Q[s])`` for stages ``Q`` of shape ``(S, J, B)``: the correlated bound.
 
@@ -212,6 +192,8 @@ def correlated_upper_bounds(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     exact one and the normalized ``y`` sums to one within ``B eps``, so the margin below makes
     each bound hold for the exact distribution ``y``.  The bound never exceeds ``max Q``.
     """
+    from ..matrix_game import adversary_mix_estimates
+
     y = adversary_mix_estimates(Q)
     B = Q.shape[2]
     scale = np.maximum(np.abs(Q).max(axis=(1, 2)), 1e-300)
