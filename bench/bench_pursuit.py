@@ -305,8 +305,11 @@ NOTES = [
     "the full game, and duplicate actions of a stage (a move into a wall repeats *stay*) are merged",
     "before its branch and bound.  The 2-state solve: two-row and two-column matrix games are solved",
     "in closed form (no simplex or HiGHS call), a sweep of fewer than 16 states is improved in one",
-    "block, and a repeated start of the two-member search is skipped; what remains is mostly NumPy",
-    "and Fraction overhead of the exact evaluations.",
+    "block, and both stages are certified by the interval bisection over the two-action member's",
+    "probability, whose moving-mix bound (the adversary's mixes at an interval's ends,",
+    "interpolated) closes the smooth peak p (1 - p) that the vertex game alone could not, so no",
+    "stage search runs; what remains is mostly NumPy and Fraction overhead of the exact",
+    "evaluations.",
 ]
 
 

@@ -77,3 +77,16 @@ def test_two_state_game_is_certified_by_the_bisection_alone():
     assert value == Fraction(2, 25)
     assert res.lower <= float(value) <= res.upper and res.upper - res.lower <= 1e-6
     assert res.info["stage_intervals"] == 2 and res.info["stage_solves"] == 0
+
+
+@pytest.mark.parametrize("tol", [1e-5, 1e-7])
+def test_improvement_with_a_tolerance_is_within_an_eighth_of_it_of_the_certified_optimum(tol):
+    # 300 states: the zoom runs with its fewest points per level (the batch is large); the
+    # bisection (a proven upper bound) must close every state at the improvement's value + tol / 8
+    from teamgames.decentralized.improve import improve_batch
+
+    rng = np.random.default_rng(3)
+    Qt = rng.uniform(0, 1, size=(300, 2, 3, 3))
+    res = improve_batch(Qt, [np.full((300, 2), 0.5), np.full((300, 3), 1 / 3)], mixes=False, tol=tol)
+    upper, closed = interval_upper_bounds(Qt, 0, res.values + tol / 8 + 1e-12)
+    assert closed.all() and np.all(upper >= res.values - 1e-12)

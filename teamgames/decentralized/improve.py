@@ -38,11 +38,15 @@ from ..matrix_game import solve_matrix_games, two_row_strategies
 
 __all__ = ["BatchImprovement", "batch_improvable", "improve_batch", "adversary_mixes"]
 
-#: Points of the grid over ``p``, grid peaks refined, points and final bracket width of each zoom.
+#: Points of the grid over ``p``, grid peaks refined, the most points of a zoom level, the final width.
 _GRID = 65
 _PEAKS = 3
 _ZOOM_POINTS = 32
 _ZOOM_WIDTH = 1e-11
+#: The fewest points of a zoom level, and the games per level above which a level has fewer than
+#: ``_ZOOM_POINTS`` points (:func:`_zoom_points`).
+_ZOOM_MIN_POINTS = 4
+_ZOOM_GAMES = 2048
 _LOCAL_ROUNDS = 10
 #: Best-response games with two rows and at most this many columns are solved in closed form.
 _TWO_ROW_MAX_COLS = 32
@@ -159,42 +163,56 @@ class _Best:
     def __init__(self, p: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.float64]) -> None:
         self.p, self.x, self.v = p, x, v
 
-    def offer(self, p: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.float64]) -> None:
-        better = v > self.v
-        self.p = np.where(better, p, self.p)
-        self.x = np.where(better[:, None], x, self.x)
-        self.v = np.where(better, v, self.v)
+    def offer(self, p: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.float64],
+              rows: NDArray[np.intp] | None = None) -> None:
+        """Keep ``(p, x, v)`` where ``v`` is better, for every row or for the rows given."""
+        if rows is None:
+            rows = np.arange(self.v.size)
+        better = v > self.v[rows]
+        at = rows[better]
+        self.p[at], self.x[at], self.v[at] = p[better], x[better], v[better]
+
+
+def _zoom_points(rows: int) -> int:
+    """Points per row of one zoom level: many while the call's fixed cost dominates (few rows), few
+    once the games themselves do.  With ``P`` points a level costs about ``P`` games per row and
+    shrinks the bracket by ``(P + 1) / 2``, so the games per halving, ``P / log2((P + 1) / 2)``, are
+    fewest at ``P = 3`` or ``4`` (4.3, against 5.3 at ``P = 8`` and 11.4 at ``P = 32``)."""
+    return max(_ZOOM_MIN_POINTS, min(_ZOOM_POINTS, _ZOOM_GAMES // max(rows, 1)))
 
 
 def _refine(Q0: NDArray[np.float64], Q1: NDArray[np.float64], a: NDArray[np.float64],
             b: NDArray[np.float64], best: _Best, tol: float = 0.0) -> None:
     """Zoom in on the best value of ``val(R(p))`` on ``[a, b]`` per row, all rows at once.
 
-    Each level evaluates :data:`_ZOOM_POINTS` evenly spaced points of every row's bracket in one
-    batched simplex call and keeps the two spacings around the best point, so the bracket shrinks
-    by a factor ``(_ZOOM_POINTS + 1) / 2`` per call (a golden-section step shrinks it by 1.618 per
-    call); the levels stop when the bracket is below :data:`_ZOOM_WIDTH`, or, with ``tol > 0``,
-    when no row's next level can gain more than ``tol / 8``: ``val(R(p))`` is ``L``-Lipschitz in
-    ``p`` with ``L = max |Q0 - Q1|`` (a matrix game's value moves by at most the largest change of
-    an entry), and every point of a bracket lies within one spacing ``h`` of the best point, so
-    further levels gain at most ``L h``.  Like golden section it finds the maximum of a unimodal
-    function on the bracket, and it tries more points besides.
+    Each level evaluates ``P`` evenly spaced points of every open row's bracket in one batched
+    simplex call (:func:`_zoom_points`) and keeps the two spacings around the best point, so the
+    bracket shrinks by a factor ``(P + 1) / 2`` per call (a golden-section step shrinks it by 1.618
+    per call).  A row's levels stop when its bracket is below :data:`_ZOOM_WIDTH`, or, with ``tol >
+    0``, below ``tol / (4 L)``: ``val(R(p))`` is ``L``-Lipschitz in ``p`` with ``L = max |Q0 -
+    Q1|`` (a matrix game's value moves by at most the largest change of an entry), and the best
+    point lies inside the bracket, so no further level could gain more than ``L`` times half its
+    width, ``tol / 8``.  Like golden section it finds the maximum of a unimodal function on the
+    bracket, and it tries more points besides.
     """
-    t = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    a, b = np.array(a, dtype=np.float64), np.array(b, dtype=np.float64)
     lip = np.abs(Q0 - Q1).reshape(Q0.shape[0], -1).max(axis=1)
     with np.errstate(divide="ignore"):
-        enough = np.maximum(_ZOOM_WIDTH, (_ZOOM_POINTS + 1) * (tol / 8) / lip)
+        enough = np.maximum(_ZOOM_WIDTH, (tol / 4) / lip)
     while True:
-        width = b - a
-        if not np.any(width > enough):
+        act = np.flatnonzero(b - a > enough)
+        if act.size == 0:
             return
-        p = a[:, None] + width[:, None] * t[None, :]
-        xs_, vs = _line_values(Q0, Q1, p)
+        P = _zoom_points(act.size)
+        t = np.arange(1, P + 1) / (P + 1)
+        width = b[act] - a[act]
+        p = a[act, None] + width[:, None] * t[None, :]
+        xs_, vs = _line_values(Q0[act], Q1[act], p)
         j = np.argmax(vs, axis=1)
-        rows = np.arange(p.shape[0])
-        best.offer(p[rows, j], xs_[rows, j], vs[rows, j])
-        h = width / (_ZOOM_POINTS + 1)
-        a, b = np.maximum(a, p[rows, j] - h), np.minimum(b, p[rows, j] + h)
+        r = np.arange(act.size)
+        best.offer(p[r, j], xs_[r, j], vs[r, j], act)
+        h = width / (P + 1)
+        a[act], b[act] = np.maximum(a[act], p[r, j] - h), np.minimum(b[act], p[r, j] + h)
 
 
 def _scan_two_action_member(Qt: NDArray[np.float64], k: int, tol: float = 0.0
