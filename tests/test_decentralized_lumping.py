@@ -159,3 +159,14 @@ def test_bad_symmetry_option_is_refused_by_name():
     ends = tg.pursuit_game(1, 3, pursuers=1, max_steps=2, start=[0, 2])
     with pytest.raises(ParameterError, match="symmetry"):
         tg.solve_decentralized(ends, symmetry=True)
+
+
+def test_dense_ids_by_counting_equal_numpy_unique_inverse():
+    from teamgames.decentralized.lumping import _inverse
+
+    rng = np.random.default_rng(5)
+    for lo, hi, n in ((0, 10, 1000), (-50, 50, 300), (0, 10**12, 500), (7, 8, 20)):
+        key = rng.integers(lo, hi, size=n)
+        assert np.array_equal(_inverse(key), np.unique(key, return_inverse=True)[1].reshape(-1))
+    rows = rng.integers(0, 3, size=(40, 4))
+    assert np.array_equal(_inverse(rows, axis=0), np.unique(rows, axis=0, return_inverse=True)[1].reshape(-1))

@@ -174,7 +174,19 @@ def _row_table(reward: NDArray[np.float64], rows: NDArray[np.int64], cols: NDArr
 
 
 def _inverse(key: NDArray[Any], axis: int | None = None) -> NDArray[np.int64]:
-    """Dense integer ids of ``key``'s values (equal values, equal ids); of its rows with ``axis=0``."""
+    """Dense integer ids of ``key``'s values (equal values, equal ids, in increasing order of the
+    values, as :func:`numpy.unique` numbers them); of its rows with ``axis=0``.
+
+    Integers spanning a range of at most a few times their number are ranked by marking the
+    values present and counting (linear time, no sort); anything else goes to :func:`numpy.unique`.
+    """
+    if axis is None and key.dtype.kind in "iu" and key.size:
+        flat = key.reshape(-1).astype(np.int64)
+        lo, hi = int(flat.min()), int(flat.max())
+        if hi - lo <= 4 * flat.size + 1024:
+            present = np.zeros(hi - lo + 1, dtype=bool)
+            present[flat - lo] = True
+            return (np.cumsum(present) - 1)[flat - lo]
     return np.unique(key, axis=axis, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
 
