@@ -16,7 +16,8 @@ default ``method="auto"`` ("default": the two-member search under a small node b
 two-member stages of at most 6 actions per member) and, when PySCIPOpt is installed, by SCIP (the program
 of ``bench/bench_decentralized.py``, whose code is imported), all at the same absolute gap
 ``1e-7`` and each under the same wall-clock cap, so that the whole run stays short on a shared
-machine.  Results go to ``bench/results/bench_two_member.json``; medians and ratios are printed.
+machine.  Results go to ``bench/results/bench_two_member.json`` (``--out`` to change); medians and
+ratios are printed.
 A ratio against a solve stopped by its cap is a bound, marked ``>=`` (the other solver was
 slower than the cap) or ``<=``.  Wall and CPU seconds are both recorded (SCIP runs in this
 process, single-threaded, so its CPU seconds are measured the same way): on a shared machine the
@@ -118,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-scip", action="store_true", help="skip SCIP even if installed")
     ap.add_argument("--sizes", type=int, nargs="+", default=None, help="action counts (default 3 4 6 8)")
     ap.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
+    ap.add_argument("--out", type=Path, default=RESULTS,
+                    help="where the JSON goes (default bench/results/bench_two_member.json)")
     ap.add_argument("--docs", action="store_true",
                     help=f"rewrite the section {DOCS_HEADING!r} of docs/benchmarks.md from the JSON")
     args = ap.parse_args(argv)
@@ -169,11 +172,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nload average before {load_before}, after {meta['load_average_after']}; "
           f"{meta['cpu_seconds']:.0f} CPU seconds")
     if not args.quick:
-        RESULTS.parent.mkdir(parents=True, exist_ok=True)
-        RESULTS.write_text(json.dumps({"meta": meta, "summary": summary, "rows": rows}, indent=2,
-                                      default=str) + "\n")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"meta": meta, "summary": summary, "rows": rows}, indent=2,
+                                       default=str) + "\n")
         if args.docs:
-            write_docs(json.loads(RESULTS.read_text()))
+            write_docs(json.loads(args.out.read_text()))
             print(f"rewrote the section {DOCS_HEADING!r} of {DOCS.relative_to(ROOT)}")
     return 0
 
