@@ -50,6 +50,8 @@ from teamgames.decentralized.two_member import solve_stage_two_member  # noqa: E
 RESULTS = ROOT / "bench" / "results" / "bench_two_member.json"
 DOCS = ROOT / "docs" / "benchmarks.md"
 DOCS_HEADING = "## Two-member stages: the portfolio"
+# a measured subsection of that section written by hand (bench/bench_two_member_gap.py): --docs keeps it
+KEPT_HEADING = "### Agreement + noise 2x8: where the gap stays"
 SIZES = (3, 4, 6, 8)
 KINDS = ("random", "agreement+noise")
 TOL = 1e-7
@@ -294,12 +296,15 @@ limit counts as certified. {overlap}
 
 
 def write_docs(data: dict[str, Any]) -> None:
-    """Replace the section of ``docs/benchmarks.md`` (up to the next ``## `` heading) by :func:`docs_section`."""
+    """Replace the section of ``docs/benchmarks.md`` (up to the next ``## `` heading) by :func:`docs_section`,
+    keeping its subsection ``KEPT_HEADING`` (a measurement of its own) at the end when it has one."""
     text = DOCS.read_text()
     start = text.index(DOCS_HEADING)
     nxt = text.find("\n## ", start + len(DOCS_HEADING))
     end = len(text) if nxt < 0 else nxt + 1
-    DOCS.write_text(text[:start] + docs_section(data) + ("\n" + text[end:] if nxt >= 0 else ""))
+    kept_at = text.find(KEPT_HEADING, start, end)
+    kept = "" if kept_at < 0 else "\n" + text[kept_at:end].rstrip("\n") + "\n"
+    DOCS.write_text(text[:start] + docs_section(data) + kept + ("\n" + text[end:] if nxt >= 0 else ""))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,8 @@ Run from the repository root::
 
     python bench/bench_two_member_gap.py                    # 2x8, seeds 0-2, 60 s per search
     python bench/bench_two_member_gap.py --cap 20 --seeds 1 # a shorter look
+    python bench/bench_two_member_gap.py --seeds 1 --cap 600 --slices 60 120 240 480 --general-only \
+        --out bench/results/bench_two_member_gap_long_session5.json   # the long run of seed 0
 
 For each stage ``bench_two_member.stage("agreement+noise", m, seed)`` (payoffs normalized to
 ``[0, 1]`` as the solvers do; every gap below is mapped back to payoff units by the range) it records
@@ -65,11 +67,11 @@ TOL = 1e-7
 SLICES = (5.0, 10.0, 30.0, 60.0)
 
 
-def _slices(cap: float) -> list[float]:
-    return [t for t in SLICES if t < cap] + [cap]
+def _slices(cap: float, slices: tuple[float, ...] = SLICES) -> list[float]:
+    return [t for t in slices if t < cap] + [cap]
 
 
-def general_trace(Qn: np.ndarray, scale: float, cap: float) -> tuple[dict[str, Any], Any, Primal]:
+def general_trace(Qn: np.ndarray, scale: float, cap: float, slices: tuple[float, ...] = SLICES) -> tuple[dict[str, Any], Any, Primal]:
     """The general search on ``Qn`` (as :func:`..stage._solve_normalized` opens it), in time slices."""
     m1, m2 = Qn.shape[:2]
     t0 = time.perf_counter()
@@ -80,7 +82,7 @@ def general_trace(Qn: np.ndarray, scale: float, cap: float) -> tuple[dict[str, A
     search = stage_mod._root(relax, lp, primal, TOL / scale, starts=6, gen=np.random.default_rng(0),
                              deadline=t0 + cap)
     trace = []
-    for t in _slices(cap):
+    for t in _slices(cap, slices):
         status = search.run(deadline=t0 + t, max_nodes=None)
         el = time.perf_counter() - t0
         gap = max(search.open_max(), search.pruned_max) - primal.best_value
@@ -236,6 +238,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cap", type=float, default=60.0, help="seconds per search")
     ap.add_argument("--starts", type=int, default=300, help="random multistart local searches")
     ap.add_argument("--top", type=int, default=20, help="open boxes whose bounds are compared")
+    ap.add_argument("--slices", type=float, nargs="+", default=list(SLICES),
+                    help="seconds at which the trajectories are recorded")
+    ap.add_argument("--general-only", action="store_true",
+                    help="only the general search's trajectory (no boxes, two-member or multistart)")
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
     load_before = os.getloadavg()
@@ -244,8 +250,15 @@ def main(argv: list[str] | None = None) -> int:
         Q = stage("agreement+noise", args.m, seed)
         qmin, scale = float(Q.min()), float(Q.max() - Q.min())
         Qn = (Q - qmin) / scale
-        gen, search, primal = general_trace(Qn, scale, args.cap)
+        gen, search, primal = general_trace(Qn, scale, args.cap, tuple(args.slices))
         gen["incumbent"] += qmin
+        if args.general_only:
+            rows.append({"seed": seed, "general": gen})
+            print(f"2x{args.m} seed {seed}: general {gen['nodes_per_second']:.0f} nodes/s, incumbent "
+                  f"{gen['incumbent']:.7f}; " + ", ".join(
+                      f"gap {r['gap']:.2e} open {r['open']} nodes {r['nodes']} at {r['seconds']:.0f}s"
+                      for r in gen["trace"]), flush=True)
+            continue
         boxes = open_boxes(Qn, scale, search, primal, args.top, np.random.default_rng(seed))
         tm = two_member_trace(Qn, scale, args.cap)
         tm["incumbent"] += qmin
