@@ -4,7 +4,9 @@ Run from the repository root::
 
     python bench/bench_two_member_gap.py                    # 2x8, seeds 0-2, 60 s per search
     python bench/bench_two_member_gap.py --cap 20 --seeds 1 # a shorter look
-    python bench/bench_two_member_gap.py --seeds 1 --cap 600 --slices 60 120 240 480 --general-only \
+    python bench/bench_two_member_gap.py --cap 10 --top 0 --starts 1 --out \
+        bench/results/bench_two_member_cluster_session5.json   # only the cluster around the incumbent
+    python bench/bench_two_member_gap.py --seeds 1 --cap 600 --slices 10 30 60 120 240 480 --general-only \
         --out bench/results/bench_two_member_gap_long_session5.json   # the long run of seed 0
 
 For each stage ``bench_two_member.stage("agreement+noise", m, seed)`` (payoffs normalized to
@@ -24,6 +26,8 @@ For each stage ``bench_two_member.stage("agreement+noise", m, seed)`` (payoffs n
   (:class:`..local.IncumbentBound`) and the vertex game after optimality-based tightening against
   the incumbent -- beside a sampled lower estimate of the box's true maximum (alternating box-restricted
   best-response LPs from random points of the box);
+* the cluster around the incumbent: the local bound and the McCormick LP on the boxes
+  ``incumbent +- r`` (clipped to ``[0, 1]``), ``r`` in ``CLUSTER_RADII``;
 * branching on those boxes: the larger child bound of the search's own split
   (:meth:`..search.BranchAndBound._choice`) against the best split at the midpoint of any one edge
   (strong branching over all ``2 m`` coordinates, two LPs each).
@@ -65,13 +69,15 @@ from teamgames.decentralized.two_member.search import RegionSearch  # noqa: E402
 OUT = ROOT / "bench" / "results" / "bench_two_member_gap_session5.json"
 TOL = 1e-7
 SLICES = (5.0, 10.0, 30.0, 60.0)
+CLUSTER_RADII = (1e-4, 1e-3, 1e-2)
 
 
 def _slices(cap: float, slices: tuple[float, ...] = SLICES) -> list[float]:
     return [t for t in slices if t < cap] + [cap]
 
 
-def general_trace(Qn: np.ndarray, scale: float, cap: float, slices: tuple[float, ...] = SLICES) -> tuple[dict[str, Any], Any, Primal]:
+def general_trace(Qn: np.ndarray, scale: float, cap: float, slices: tuple[float, ...] = SLICES
+                  ) -> tuple[dict[str, Any], Any, Primal]:
     """The general search on ``Qn`` (as :func:`..stage._solve_normalized` opens it), in time slices."""
     m1, m2 = Qn.shape[:2]
     t0 = time.perf_counter()
@@ -187,6 +193,18 @@ def branching(search: Any, n: Any, lp: LPKernel) -> dict[str, float]:
     return {"own_split": own, "best_midpoint_split": best}
 
 
+def cluster(search: Any, primal: Primal, scale: float) -> list[dict[str, float]]:
+    """The local bound and the McCormick LP on the boxes ``incumbent +- r``, above the incumbent."""
+    inc, lp, out = primal.best_value, LPKernel(), []
+    for r in CLUSTER_RADII:
+        lo = [np.clip(v - r, 0.0, 1.0) for v in primal.best]
+        up = [np.clip(v + r, 0.0, 1.0) for v in primal.best]
+        mc = search.relax.bound_box(lp, lo, up, None, -math.inf)
+        out.append({"radius": r, "local": (search.local.bound(primal.best, lo, up) - inc) * scale,
+                    "relaxation": math.inf if mc is None else (mc.bound - inc) * scale})
+    return out
+
+
 def open_boxes(Qn: np.ndarray, scale: float, search: Any, primal: Primal, top: int,
                rng: np.random.Generator) -> dict[str, Any]:
     """Statistics of the general search's open boxes and the bounds on its ``top`` largest."""
@@ -227,7 +245,8 @@ def open_boxes(Qn: np.ndarray, scale: float, search: Any, primal: Primal, top: i
             "sampled_max": sampled_box_max(Qn, n.lows, n.ups, vertex, rng),
             **branching(search, n, lp)}.items()})
     out["top"] = rows
-    out["top_median"] = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    if rows:
+        out["top_median"] = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
     return out
 
 
@@ -255,11 +274,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.general_only:
             rows.append({"seed": seed, "general": gen})
             print(f"2x{args.m} seed {seed}: general {gen['nodes_per_second']:.0f} nodes/s, incumbent "
-                  f"{gen['incumbent']:.7f}; " + ", ".join(
-                      f"gap {r['gap']:.2e} open {r['open']} nodes {r['nodes']} at {r['seconds']:.0f}s"
-                      for r in gen["trace"]), flush=True)
+                  f"{gen['incumbent']:.7f}", flush=True)
+            for r in gen["trace"]:
+                print(f"  {r['seconds']:.0f} s: gap {r['gap']:.2e}, {r['nodes']} nodes, {r['open']} open",
+                      flush=True)
             continue
         boxes = open_boxes(Qn, scale, search, primal, args.top, np.random.default_rng(seed))
+        boxes["cluster"] = cluster(search, primal, scale)
         tm = two_member_trace(Qn, scale, args.cap)
         tm["incumbent"] += qmin
         ms = multistart(Q, args.starts, seed)
@@ -267,23 +288,31 @@ def main(argv: list[str] | None = None) -> int:
                      "multistart_best": ms, "multistart_starts": args.starts})
         g, t = gen["trace"], tm["trace"]
         print(f"2x{args.m} seed {seed}: general {gen['nodes_per_second']:.0f} nodes/s, gaps "
-              + ", ".join(f"{r['gap']:.1e}@{r['seconds']:.0f}s" for r in g)
-              + f"; two-member {tm['nodes_per_second']:.0f} regions/s, gaps "
+              + ", ".join(f"{r['gap']:.1e}@{r['seconds']:.0f}s" for r in g), flush=True)
+        print(f"  two-member {tm['nodes_per_second']:.0f} regions/s, gaps "
               + ", ".join(f"{r['gap']:.1e}@{r['seconds']:.0f}s" for r in t), flush=True)
         print(f"  incumbents: general {gen['incumbent']:.7f}, two-member {tm['incumbent']:.7f}, "
-              f"best of {args.starts} multistarts {ms:.7f}; local window {gen['local_window']:.1e}",
-              flush=True)
+              f"best of {args.starts} multistarts {ms:.7f}", flush=True)
+        cl = boxes["cluster"]
+        print(f"  local window {gen['local_window']:.1e}; on incumbent +- r, r = "
+              + ", ".join(f"{c['radius']:.0e}" for c in cl) + ", above the incumbent:", flush=True)
+        print("    local " + " ".join(f"{c['local']:+.1e}" for c in cl) + "; relaxation "
+              + " ".join(f"{c['relaxation']:+.1e}" for c in cl), flush=True)
         if boxes.get("top"):
             med = boxes["top_median"]
-            print(f"  {boxes['open']} open boxes; top {len(boxes['top'])} medians above the incumbent: "
-                  + ", ".join(f"{k} {v:+.1e}" for k, v in med.items()), flush=True)
+            print(f"  {boxes['open']} open boxes; the top {len(boxes['top'])} (medians above the "
+                  "incumbent):", flush=True)
+            items = [f"{k} {v:+.1e}" for k, v in med.items()]
+            for k in range(0, len(items), 3):
+                print("    " + ", ".join(items[k:k + 3]), flush=True)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), "cpus": os.cpu_count(),
             "platform": platform.platform(), "python": platform.python_version(),
             "command": "python bench/bench_two_member_gap.py " + " ".join(sys.argv[1:] if argv is None else argv),
             "load_average_before": load_before, "load_average_after": os.getloadavg(), "tol": TOL}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"meta": meta, "rows": rows}, indent=2, default=str) + "\n")
-    print(f"load average before {load_before}, after {meta['load_average_after']}; wrote {args.out}")
+    print(f"load average before {load_before[0]:.2f}, after {meta['load_average_after'][0]:.2f}; "
+          f"wrote {args.out}")
     return 0
 
 
