@@ -16,7 +16,8 @@ default ``method="auto"`` ("default": the two-member search under a small node b
 two-member stages of at most 6 actions per member) and, when PySCIPOpt is installed, by SCIP (the program
 of ``bench/bench_decentralized.py``, whose code is imported), all at the same absolute gap
 ``1e-7`` and each under the same wall-clock cap, so that the whole run stays short on a shared
-machine.  Results go to ``bench/results/bench_two_member.json``; medians and ratios are printed.
+machine.  Results go to ``bench/results/bench_two_member.json`` (``--out`` to change); medians and
+ratios are printed.
 A ratio against a solve stopped by its cap is a bound, marked ``>=`` (the other solver was
 slower than the cap) or ``<=``.  Wall and CPU seconds are both recorded (SCIP runs in this
 process, single-threaded, so its CPU seconds are measured the same way): on a shared machine the
@@ -49,6 +50,8 @@ from teamgames.decentralized.two_member import solve_stage_two_member  # noqa: E
 RESULTS = ROOT / "bench" / "results" / "bench_two_member.json"
 DOCS = ROOT / "docs" / "benchmarks.md"
 DOCS_HEADING = "## Two-member stages: the portfolio"
+# a measured subsection of that section written by hand (bench/bench_two_member_gap.py): --docs keeps it
+KEPT_HEADING = "### Agreement + noise 2x8: where the gap stays"
 SIZES = (3, 4, 6, 8)
 KINDS = ("random", "agreement+noise")
 TOL = 1e-7
@@ -118,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-scip", action="store_true", help="skip SCIP even if installed")
     ap.add_argument("--sizes", type=int, nargs="+", default=None, help="action counts (default 3 4 6 8)")
     ap.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
+    ap.add_argument("--out", type=Path, default=RESULTS,
+                    help="where the JSON goes (default bench/results/bench_two_member.json)")
     ap.add_argument("--docs", action="store_true",
                     help=f"rewrite the section {DOCS_HEADING!r} of docs/benchmarks.md from the JSON")
     args = ap.parse_args(argv)
@@ -169,11 +174,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nload average before {load_before}, after {meta['load_average_after']}; "
           f"{meta['cpu_seconds']:.0f} CPU seconds")
     if not args.quick:
-        RESULTS.parent.mkdir(parents=True, exist_ok=True)
-        RESULTS.write_text(json.dumps({"meta": meta, "summary": summary, "rows": rows}, indent=2,
-                                      default=str) + "\n")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"meta": meta, "summary": summary, "rows": rows}, indent=2,
+                                       default=str) + "\n")
         if args.docs:
-            write_docs(json.loads(RESULTS.read_text()))
+            write_docs(json.loads(args.out.read_text()))
             print(f"rewrote the section {DOCS_HEADING!r} of {DOCS.relative_to(ROOT)}")
     return 0
 
@@ -291,12 +296,15 @@ limit counts as certified. {overlap}
 
 
 def write_docs(data: dict[str, Any]) -> None:
-    """Replace the section of ``docs/benchmarks.md`` (up to the next ``## `` heading) by :func:`docs_section`."""
+    """Replace the section of ``docs/benchmarks.md`` (up to the next ``## `` heading) by :func:`docs_section`,
+    keeping its subsection ``KEPT_HEADING`` (a measurement of its own) at the end when it has one."""
     text = DOCS.read_text()
     start = text.index(DOCS_HEADING)
     nxt = text.find("\n## ", start + len(DOCS_HEADING))
     end = len(text) if nxt < 0 else nxt + 1
-    DOCS.write_text(text[:start] + docs_section(data) + ("\n" + text[end:] if nxt >= 0 else ""))
+    kept_at = text.find(KEPT_HEADING, start, end)
+    kept = "" if kept_at < 0 else "\n" + text[kept_at:end].rstrip("\n") + "\n"
+    DOCS.write_text(text[:start] + docs_section(data) + kept + ("\n" + text[end:] if nxt >= 0 else ""))
 
 
 if __name__ == "__main__":
