@@ -28,10 +28,11 @@ import platform
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Callable
+
+from _trees import checkout
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "bench_pursuit.json"
@@ -165,14 +166,6 @@ def _child(name: str) -> None:
 
 
 # ---------------------------------------------------------------------- the parent
-def _baseline_tree(ref: str) -> Path:
-    path = Path(tempfile.gettempdir()) / f"teamgames-bench-{ref}"
-    if not (path / "teamgames").exists():
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", str(path), ref],
-                       check=True, capture_output=True)
-    return path
-
-
 def _run(name: str, tree: Path, cap: float) -> dict[str, Any]:
     env = dict(os.environ, PYTHONPATH=str(tree), BENCH_TREE=str(tree))
     t0 = time.perf_counter()
@@ -237,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         _child(args.case)
         return 0
     repeats = 1 if args.quick else args.repeats
-    base_tree = None if args.quick else _baseline_tree(BASELINE)
+    base_tree = None if args.quick else checkout(BASELINE)
     load0 = os.getloadavg()[0]
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []

@@ -26,10 +26,11 @@ import platform
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Callable
+
+from _trees import checkout
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "bench_releases.json"
@@ -118,16 +119,6 @@ WORKLOADS: dict[str, Callable[[], dict[str, Any]]] = {
 
 
 # ---------------------------------------------------------------------- the parent
-def _tree(ref: str) -> Path:
-    if ref == "HEAD":
-        return ROOT
-    path = Path(tempfile.gettempdir()) / f"teamgames-bench-{ref}"
-    if not (path / "teamgames").exists():
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", str(path), ref],
-                       check=True, capture_output=True)
-    return path
-
-
 def _run(name: str, tree: Path, cap: float) -> dict[str, Any]:
     env = dict(os.environ, PYTHONPATH=str(tree))
     try:
@@ -154,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(WORKLOADS[args.case]()))
         return 0
     refs = [*args.refs, "HEAD"]
-    trees = {ref: _tree(ref) for ref in refs}
+    trees = {ref: checkout(ref) for ref in refs}
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []
     for name in WORKLOADS:
