@@ -133,6 +133,21 @@ def _run(name: str, tree: Path, cap: float) -> dict[str, Any]:
     return dict(json.loads(lines[-1]))
 
 
+def _line(name: str, refs: list[str], med: dict[str, float | None],
+          runs: dict[str, list[dict[str, Any]]]) -> str:
+    """One table row, within 100 columns: the median per checkout and its ratio to this tree's."""
+    here = med["HEAD"]
+    cells = []
+    for ref in refs:
+        m = med[ref]
+        if m is None:
+            cells.append(f"{str(runs[ref][0]['result'])[:13]:>15}")
+        else:
+            ratio = f" {m / here:4.2f}x" if here else ""
+            cells.append(f"{m:7.2f}{ratio:>7}" .rjust(15))
+    return f"{name[:27]:27}" + "".join(cells)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", help=argparse.SUPPRESS)
@@ -148,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     trees = {ref: checkout(ref) for ref in refs}
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []
+    print(f"{'median CPU s (x this tree)':27}" + "".join(f"{ref[:13]:>15}" for ref in refs))
     for name in WORKLOADS:
         if args.only and name not in args.only:
             continue
@@ -158,13 +174,9 @@ def main(argv: list[str] | None = None) -> int:
         med = {ref: (statistics.median(r["cpu"] for r in rs) if all(r["cpu"] is not None for r in rs)
                      else None) for ref, rs in runs.items()}
         rows.append({"workload": name, "runs": runs, "median_cpu": med})
-        here = med["HEAD"]
-        cells = [f"{ref} {med[ref]:.2f} s" + (f" ({med[ref] / here:.2f}x)" if here and med[ref] else "")
-                 if med[ref] is not None else f"{ref} {runs[ref][0]['result']}" for ref in refs]
-        print(f"{name:28} " + ", ".join(cells), flush=True)
+        print(_line(name, refs, med, runs), flush=True)
     load1 = os.getloadavg()[0]
-    print(f"median CPU seconds of {args.repeats} runs; (Nx): that over this tree's; "
-          f"load average (1 min) {load0:.2f} before, {load1:.2f} after")
+    print(f"{args.repeats} runs each; load average (1 min) {load0:.2f} before, {load1:.2f} after")
     meta = {"started": started, "load_1min_before": load0, "load_1min_after": load1,
             "cpus": os.cpu_count(), "python": platform.python_version(), "refs": refs,
             "repeats": args.repeats, "command": " ".join(["python bench/bench_releases.py", *(argv or sys.argv[1:])])}
