@@ -8,7 +8,8 @@ worktree under the temporary directory; this tree itself for ``HEAD``), so each 
 timed with its own code and nothing is shared between runs.  The repeats go round the checkouts
 in turn (``A B C A B C ...``), so that a change of the machine's load hits every checkout alike.
 Each child reports its wall and CPU seconds (``time.process_time``) and what it computed; the
-table gives the median CPU seconds per checkout and the ratio to this tree's, and the results
+table gives the median CPU seconds per checkout (wall seconds for the workload on workers, whose
+CPU time is mostly not the parent's) and the ratio to this tree's, and the results
 (the certified intervals) so that a faster checkout can be seen to compute the same thing.
 Results go to ``bench/results/bench_releases.json``.  Only the public API that every listed
 checkout has is used: the workloads are the decentralized solver on random stochastic games
@@ -118,6 +119,10 @@ WORKLOADS: dict[str, Callable[[], dict[str, Any]]] = {
 }
 
 
+#: Workloads timed by their wall seconds (they run on worker processes).
+WALL = frozenset({"stochastic 5000, 2 workers"})
+
+
 # ---------------------------------------------------------------------- the parent
 def _run(name: str, tree: Path, cap: float) -> dict[str, Any]:
     env = dict(os.environ, PYTHONPATH=str(tree))
@@ -164,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []
     print(f"{'median CPU s (x this tree)':27}" + "".join(f"{ref[:13]:>15}" for ref in refs))
+    print("(wall seconds for the workloads on workers, whose CPU time is not the parent's)")
     for name in WORKLOADS:
         if args.only and name not in args.only:
             continue
@@ -171,9 +177,10 @@ def main(argv: list[str] | None = None) -> int:
         for _ in range(args.repeats):
             for ref in refs:
                 runs[ref].append(_run(name, trees[ref], args.cap))
-        med = {ref: (statistics.median(r["cpu"] for r in rs) if all(r["cpu"] is not None for r in rs)
+        key = "seconds" if name in WALL else "cpu"   # a parent's CPU misses its workers' share
+        med = {ref: (statistics.median(r[key] for r in rs) if all(r[key] is not None for r in rs)
                      else None) for ref, rs in runs.items()}
-        rows.append({"workload": name, "runs": runs, "median_cpu": med})
+        rows.append({"workload": name, "runs": runs, f"median_{key}": med})
         print(_line(name, refs, med, runs), flush=True)
     load1 = os.getloadavg()[0]
     print(f"{args.repeats} runs each; load average (1 min) {load0:.2f} before, {load1:.2f} after")
