@@ -26,7 +26,10 @@ import math
 import operator
 from array import array
 from fractions import Fraction
-from typing import Any
+from typing import Any, Iterator
+
+import numpy as np
+from numpy.typing import NDArray
 
 from .errors import GameValidationError, ResourceLimitError, printable
 from .game import MAX_JOINT_ROWS
@@ -112,7 +115,9 @@ class Enumerator:
         self.shape_of = array("q")
         self.shapes: list[tuple[bool, tuple[int, ...]]] = []
         self.base: list[int] = []
-        self.outcomes = array("q")
+        self.outcomes: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._out: list[int] = []  # the outcomes, flat, as the walk finds them
+        self._joint: dict[tuple[tuple[int, ...], ...], list[list[int]]] = {}  # joint actions of a legal tuple
         self.initial: list[tuple[int, int]] = []
         self.paths: list[tuple[float, ...]] = [()]
         self.returns: list[tuple[float, ...]] = []
@@ -133,7 +138,7 @@ class Enumerator:
     # ------------------------------------------------------------------ the walk
     def run(self) -> "Enumerator":
         """Walk every reachable decision node (breadth first; the node list grows as it is walked)."""
-        found = array("q")
+        found: list[int] = []
         self.reach(self.game.new_initial_state(), (), -1, found)
         self.initial = [(found[i + 1], found[i + 2]) for i in range(0, len(found), 4)]
         if any(t < 0 for t, _ in self.initial):
@@ -142,9 +147,11 @@ class Enumerator:
         while s < len(self.states):
             self._expand(s)
             s += 1
+        self.outcomes = np.array(self._out, dtype=np.int64)
+        self._out = []
         return self
 
-    def reach(self, state: Any, probs: tuple[float, ...], g: int, out: "array[int]") -> None:
+    def reach(self, state: Any, probs: tuple[float, ...], g: int, out: list[int]) -> None:
         """Append to ``out`` the outcomes of profile ``g`` reached from ``state`` through chance."""
         if state.is_chance_node():
             for a, p in state.chance_outcomes():
@@ -160,11 +167,11 @@ class Enumerator:
         if state.is_terminal():
             t = -1
         else:
-            k = (str(state), int(state.move_number()))
+            k = (str(state), state.move_number())
             t = self.index.get(k, -1)
             if t < 0:
                 t = self._add(state, k, rc)
-        out.extend((g, t, pc, rc))
+        out += (g, t, pc, rc)
 
     def _new(self, numbers: tuple[float, ...], codes: dict[tuple[float, ...], int],
              table: list[tuple[float, ...]], what: str) -> int:
@@ -275,19 +282,47 @@ class Enumerator:
         return radix
 
     def _expand(self, s: int) -> None:
-        """Record the outcomes of every profile of node ``s``."""
+        """Record the outcomes of every profile of node ``s``.
+
+        The same as :meth:`reach` on every child, with what a decision child needs inlined
+        (no chance path: its code is 0) -- this loop is the walk's own cost per profile move."""
         state, legal, shape = self.states[s], self.legal[s], self.shape_of[s]
         radix = self._radix_of(shape)
         g0 = self._n_profiles
         self._n_profiles += len(radix)
-        reach, out = self.reach, self.outcomes
+        out, index, codes, team_of = self._out, self.index, self._return_code, self.team_of
         if self.shapes[shape][0]:
-            by_player = [legal[i] for i in self._by_player]
-            for acts, pos in zip(itertools.product(*by_player), radix, strict=True):
-                child = state.clone()
-                child.apply_actions(list(acts))
-                reach(child, (), g0 + pos, out)
+            children = self._joint_children(state, legal)
         else:
             acts = next(acts for acts in legal if acts)
-            for a, pos in zip(acts, radix, strict=True):
-                reach(state.child(a), (), g0 + pos, out)
+            children = map(state.child, acts)
+        for child, pos in zip(children, radix, strict=True):
+            g = g0 + pos
+            if child.is_chance_node():
+                self.reach(child, (), g, out)
+                continue
+            ret = team_of(child.returns())
+            rc = codes.get(ret)
+            if rc is None:
+                rc = self._new(ret, codes, self.returns, "return")
+            if child.is_terminal():
+                out += (g, -1, 0, rc)
+                continue
+            k = (str(child), child.move_number())
+            t = index.get(k, -1)
+            if t < 0:
+                t = self._add(child, k, rc)
+            out += (g, t, 0, rc)
+
+    def _joint_children(self, state: Any, legal: tuple[tuple[int, ...], ...]) -> Iterator[Any]:
+        """The children of a simultaneous node, one per joint action in OpenSpiel's player order
+        (the joint actions of a legal-action tuple listed once, as ``apply_actions`` takes them)."""
+        joint = self._joint.get(legal)
+        if joint is None:
+            by_player = [legal[i] for i in self._by_player]
+            joint = self._joint[legal] = [list(acts) for acts in itertools.product(*by_player)]
+        clone = state.clone
+        for acts in joint:
+            child = clone()
+            child.apply_actions(acts)
+            yield child

@@ -79,8 +79,7 @@ def layout(en: Enumerator) -> Layout:
     atoms_p = {p: rational(float(p), "probability", where) for ps in en.paths for p in ps}
     atoms_r = {r: rational(float(r), "return", where) for rs in en.returns for r in rs}
     exact = all(isinstance(v, Fraction) for v in (*atoms_p.values(), *atoms_r.values()))
-    out = np.frombuffer(en.outcomes, dtype=np.int64).reshape(-1, 4) if en.outcomes else np.zeros(
-        (0, 4), dtype=np.int64)
+    out = en.outcomes.reshape(-1, 4)
     profiles = _exact_profiles(en, out, atoms_p, atoms_r) if exact else _float_profiles(
         en, out, {**atoms_p, **atoms_r})
     return _expand(en, profiles, exact)
