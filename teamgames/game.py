@@ -325,6 +325,10 @@ class TeamGame:
             for a game that surely ends (no cycle among its states, :mod:`teamgames.game_graph`).
         initial
             A state index, a state name, or a length-``S`` distribution.  Defaults to state 0.
+            Any array of numbers here (``reward``, the values of a transition triple, ``initial``)
+            may be a :class:`~teamgames.coded_values.CodedValues` (integer codes into a table of
+            the distinct values): each used value is then converted and checked once, with the
+            result and the errors of the array ``table[codes]``.
         team_actions, adversary_actions
             Action counts; inferred from ``reward``'s shape when omitted.
         states
@@ -371,11 +375,6 @@ class TeamGame:
         P, rows, cols, vals_exact = _transition_matrix(
             transition, n_states=n_states, t_actions=t_actions, b_actions=b_actions,
             check_exact=r_exact is not None)
-        if vals_exact is not None:  # the exact data keeps only positive entries, as the float P
-            keep = [k for k, v in enumerate(vals_exact) if v != 0]
-            if len(keep) < len(vals_exact):
-                rows, cols = rows[keep], cols[keep]
-                vals_exact = [vals_exact[k] for k in keep]
         if gamma == 1:  # allowed exactly when the state graph is acyclic (every play ends)
             require_surely_ends(P if vals_exact is None else pattern_matrix(rows, cols, P.shape), names)
         p0, init_exact = initial_distribution(initial, names)

@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from .coded_values import CodedValues
 from .errors import GameValidationError
 from .io.numbers import parse_number
 from .io.sparse import parse_sparse_entries
@@ -72,7 +73,11 @@ def is_exact_scalar(x: object) -> bool:
 
 
 def exact_array(values: Any) -> NDArray[np.object_] | None:
-    """An object array of Fractions if every entry of ``values`` is exact, else None."""
+    """An object array of Fractions if every entry of ``values`` is exact, else None (a
+    :class:`~teamgames.coded_values.CodedValues`: each used table value converted once)."""
+    if isinstance(values, CodedValues):
+        table = _exact_table(values)
+        return None if table is None else values.decode(table)
     if isinstance(values, np.ndarray) and values.dtype != object:
         if np.issubdtype(values.dtype, np.integer):
             # one Fraction per distinct value, shared by every entry holding it
@@ -106,6 +111,25 @@ def exact_array(values: Any) -> NDArray[np.object_] | None:
     return conv[inverse].reshape(arr.shape)
 
 
+def _exact_table(values: CodedValues) -> NDArray[np.object_] | None:
+    """The Fraction of each used table value (None where unused), or None if the codes are bad
+    or a used value is not exact (:func:`float_array` then names the entry)."""
+    try:
+        values.check("value")
+    except GameValidationError:
+        return None
+    table = np.empty(len(values.table), dtype=object)
+    for d, (x, u) in enumerate(zip(values.table, values.used().tolist(), strict=True)):
+        if u:
+            if not is_exact_scalar(x):
+                return None
+            try:
+                table[d] = to_fraction(x, where="value")
+            except GameValidationError:
+                return None
+    return table
+
+
 def _by_identity(flat: NDArray[np.object_]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """``(first, inverse)``: the first position of each distinct object of ``flat`` (distinct by
     identity, in the order of their first occurrence) and each entry's rank among them.
@@ -124,8 +148,20 @@ def _by_identity(flat: NDArray[np.object_]) -> tuple[NDArray[np.intp], NDArray[n
 
 
 def float_array(values: Any, *, field_name: str) -> NDArray[np.float64]:
-    """``values`` as a finite float array; a bad entry is named by ``field_name`` and its index."""
-    if isinstance(values, np.ndarray) and values.dtype != object:
+    """``values`` as a finite float array; a bad entry is named by ``field_name`` and its index.
+
+    A :class:`~teamgames.coded_values.CodedValues` is converted through its used table values,
+    each once, with the result and the error of its array ``table[codes]``."""
+    if isinstance(values, CodedValues):
+        values.check(field_name)
+        used = values.used().tolist()
+        conv = _object_floats([x for x, u in zip(values.table, used, strict=True) if u],
+                              values.first_index, field_name,
+                              codes=[d for d, u in enumerate(used) if u])
+        full = np.full(len(values.table), np.nan)
+        full[np.asarray(used, dtype=bool)] = conv
+        arr: Any = full[values.codes]
+    elif isinstance(values, np.ndarray) and values.dtype != object:
         arr = values
     else:
         try:
@@ -135,20 +171,13 @@ def float_array(values: Any, *, field_name: str) -> NDArray[np.float64]:
         if arr.dtype == object:
             flat = arr.reshape(-1)
             first, inverse = _by_identity(flat)
-            conv = np.empty(first.size, dtype=np.float64)
-            for d, i in enumerate(first.tolist()):  # each distinct object once, in entry order
-                x = flat[i]
-                if isinstance(x, (list, tuple, np.ndarray)):
-                    raise GameValidationError(f"{field_name}: nested lists are ragged")
-                try:
-                    conv[d] = float(x) if isinstance(x, (float, np.floating)) else float(
-                        to_fraction(x, where=field_name))
-                except (GameValidationError, OverflowError) as exc:
-                    where = f"{field_name}{[int(j) for j in np.unravel_index(i, arr.shape)]}"
-                    if isinstance(exc, OverflowError):
-                        raise GameValidationError(f"{where}: entry {x!r} overflows a float") from None
-                    to_fraction(x, where=where)  # raises again, naming the entry's index
-                    raise
+            positions = first.tolist()  # each distinct object once, in entry order
+            shape = arr.shape
+
+            def index_of(d: int) -> list[int]:
+                return [int(j) for j in np.unravel_index(positions[d], shape)]
+
+            conv = _object_floats([flat[i] for i in positions], index_of, field_name)
             arr = conv[inverse].reshape(arr.shape)
     try:
         out = np.asarray(arr, dtype=np.float64)
@@ -159,6 +188,36 @@ def float_array(values: Any, *, field_name: str) -> NDArray[np.float64]:
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         raise GameValidationError(f"{field_name}{list(idx)}: {float(out[idx])!r} is not a finite number")
     return out
+
+
+def _object_floats(objects: Sequence[Any], index_of: Any, field_name: str, *,
+                   codes: Sequence[int] | None = None) -> NDArray[np.float64]:
+    """The float of each object, in order; a bad one raises naming the entry ``index_of(d)``
+    (``d``: the object's position, or ``codes[position]`` for a table's used values, when the
+    entry named is the first in C order holding a bad value, as an elementwise pass finds)."""
+    conv = np.empty(len(objects), dtype=np.float64)
+    failed: list[int] = []
+    for d, x in enumerate(objects):
+        if isinstance(x, (list, tuple, np.ndarray)):
+            raise GameValidationError(f"{field_name}: nested lists are ragged")
+        try:
+            conv[d] = float(x) if isinstance(x, (float, np.floating)) else float(
+                to_fraction(x, where=field_name))
+        except (GameValidationError, OverflowError):
+            if codes is None:
+                _raise_float_error(x, index_of(d), field_name)
+            failed.append(d)
+    if failed and codes is not None:  # a table: the bad value of the first entry holding one
+        _, d = min((index_of(codes[d]), d) for d in failed)
+        _raise_float_error(objects[d], index_of(codes[d]), field_name)
+    return conv
+
+
+def _raise_float_error(x: Any, index: list[int], field_name: str) -> None:
+    """Raise the error of converting ``x`` (which failed), naming the entry at ``index``."""
+    where = f"{field_name}{index}"
+    to_fraction(x, where=where)  # raises again, naming the entry's index, unless x overflowed
+    raise GameValidationError(f"{where}: entry {x!r} overflows a float") from None
 
 
 def check_prob_entries(values: NDArray[np.float64], *, field_name: str,
@@ -265,6 +324,9 @@ def parse_transition(transition: Any, *, n_states: int, t_actions: tuple[int, ..
     The forms: a SciPy sparse matrix ``(S J B, S)``, a ``(rows, cols, values)`` triple, the file
     format's ``{"sparse": [[s, a_1, .., a_T, b, s', p], ..]}`` (read by
     :func:`teamgames.io.sparse.parse_sparse_entries`) or a dense array ``(S, m_1, .., m_T, B, S)``.
+    The values of a triple may be a :class:`~teamgames.coded_values.CodedValues`.  When the values
+    are exact, the entries whose exact value is 0 are left out (the exact data keep positive
+    entries only, and the float matrix drops its zeros).
     """
     n_joint = math.prod(t_actions)
     n_rows = n_states * n_joint * b_actions
@@ -286,8 +348,20 @@ def parse_transition(transition: Any, *, n_states: int, t_actions: tuple[int, ..
         if cols.size and (cols.min() < 0 or cols.max() >= n_states):
             raise GameValidationError("transition: a next-state index is out of range")
         vals = float_array(raw, field_name="transition")
+        if vals.shape != rows.shape:
+            raise GameValidationError("transition: (rows, cols, values) must be 1-D of one length")
+        if isinstance(raw, CodedValues):  # the exact values, and their zeros, from the table
+            table = _exact_table(raw)
+            if table is None:
+                return rows, cols, vals, None
+            zero = np.array([v is not None and v == 0 for v in table.tolist()], dtype=bool)
+            return _positive(rows, cols, vals, list(raw.decode(table).tolist()),
+                             zero[raw.codes] if zero.any() else None)
         ex = exact_array(raw)
-        return rows, cols, vals, (list(ex.tolist()) if ex is not None else None)
+        if ex is None:
+            return rows, cols, vals, None
+        listed = list(ex.tolist())
+        return _positive(rows, cols, vals, listed, np.array([v == 0 for v in listed], dtype=bool))
     if isinstance(transition, dict):
         if set(transition) != {"sparse"}:
             raise GameValidationError(
@@ -295,8 +369,9 @@ def parse_transition(transition: Any, *, n_states: int, t_actions: tuple[int, ..
         rows, cols, vals = parse_sparse_entries(transition["sparse"], n_states=n_states,
                                                 team_actions=t_actions, adversary_actions=b_actions)
         if isinstance(vals, list):
-            return (rows, cols, np.array([float(v) for v in vals], dtype=np.float64),
-                    [Fraction(v) for v in vals])
+            fractions = [Fraction(v) for v in vals]
+            return _positive(rows, cols, np.array([float(v) for v in vals], dtype=np.float64),
+                             fractions, np.array([v == 0 for v in fractions], dtype=bool))
         return rows, cols, vals, None
     # dense (its size was checked by the caller)
     expected = (n_states, *t_actions, b_actions, n_states)
@@ -317,6 +392,17 @@ def parse_transition(transition: Any, *, n_states: int, t_actions: tuple[int, ..
         if ex is not None:
             ex_vals = list(ex.reshape(n_rows, n_states)[rows, cols].tolist())
     return rows.astype(np.int64), cols.astype(np.int64), vals, ex_vals
+
+
+def _positive(rows: NDArray[np.int64], cols: NDArray[np.int64], vals: NDArray[np.float64],
+              ex_vals: list[Fraction], zero: NDArray[np.bool_] | None
+              ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], list[Fraction]]:
+    """The entries without those whose exact value is 0 (``zero``; None: none is), which the exact
+    data do not keep; the float matrix drops them too, where they add nothing."""
+    if zero is None or not zero.any():
+        return rows, cols, vals, ex_vals
+    keep = np.flatnonzero(~zero)
+    return rows[keep], cols[keep], vals[keep], [ex_vals[k] for k in keep.tolist()]
 
 
 def state_names(states: Sequence[str] | None, n_states: int) -> tuple[str, ...]:
@@ -358,8 +444,20 @@ def initial_distribution(initial: Any, names: tuple[str, ...]
     ie = exact_array(initial)
     if ie is not None:
         init_exact = tuple(ie.tolist())
-        if sum(init_exact) != 1:
-            raise GameValidationError(f"initial: probabilities sum to {sum(init_exact)}, not 1")
+        total = _exact_sum(initial, init_exact)
+        if total != 1:
+            raise GameValidationError(f"initial: probabilities sum to {total}, not 1")
     elif abs(p0.sum() - 1) > FLOAT_SUM_TOL:
         raise GameValidationError(f"initial: probabilities sum to {float(p0.sum())!r}, not 1")
     return p0, init_exact
+
+
+def _exact_sum(values: Any, exact: Sequence[Fraction]) -> Fraction:
+    """The sum of the exact entries; of a :class:`~teamgames.coded_values.CodedValues`, as the sum
+    over its used table values of value times count (the same rational)."""
+    if isinstance(values, CodedValues):
+        table = _exact_table(values)
+        if table is not None:
+            counts = values.counts().tolist()
+            return sum((table[d] * n for d, n in enumerate(counts) if n), Fraction(0))
+    return sum(exact, Fraction(0))

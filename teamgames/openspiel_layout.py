@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .coded_values import CodedValues
 from .errors import GameValidationError
 from .openspiel_enumerate import Enumerator, rational
 
@@ -47,17 +48,19 @@ class Layout:
     Attributes
     ----------
     reward
-        Shape ``(S, m_1, .., m_T, m_adv)``: an object array of Fractions, or floats.
+        Shape ``(S, m_1, .., m_T, m_adv)``: Fractions as a
+        :class:`~teamgames.coded_values.CodedValues` (codes into the distinct values, which
+        :meth:`~teamgames.game.TeamGame.from_arrays` converts once each), or a float array.
     rows, cols, values
-        The flat transition's entries (``values``: Fractions, or floats).
+        The flat transition's entries (``values``: Fractions as a ``CodedValues``, or floats).
     initial
-        The initial distribution (Fractions, or floats).
+        The initial distribution (Fractions as a ``CodedValues``, or a list of floats).
     exact
         Whether the data are exact.
     """
 
-    def __init__(self, reward: NDArray[Any], rows: NDArray[np.int64], cols: NDArray[np.int64],
-                 values: list[Any], initial: list[Any], exact: bool) -> None:
+    def __init__(self, reward: Any, rows: NDArray[np.int64], cols: NDArray[np.int64],
+                 values: Any, initial: Any, exact: bool) -> None:
         self.reward, self.rows, self.cols = reward, rows, cols
         self.values, self.initial, self.exact = values, initial, exact
 
@@ -68,7 +71,7 @@ class _Profiles:
     of values; the initial distribution."""
 
     def __init__(self, reward: NDArray[np.int64], reward_table: list[Any], entries: NDArray[np.int64],
-                 value_table: list[Any], initial: list[Any]) -> None:
+                 value_table: list[Any], initial: Any) -> None:
         self.reward, self.reward_table = reward, reward_table
         self.entries, self.value_table, self.initial = entries, value_table, initial
 
@@ -144,8 +147,10 @@ def _exact_profiles(en: Enumerator, out: NDArray[np.int64], atoms_p: dict[float,
     init: dict[int, int] = {}
     for node, pc in en.initial:
         init[node] = init.get(node, 0) + weights[pc]
-    zero = Fraction(0)
-    initial = [Fraction(init[s], q_den) if s in init else zero for s in range(len(en.states))]
+    nums = [init.get(s, 0) for s in range(len(en.states))]
+    small_init = all(abs(x) < _INT64_BOUND for x in init.values())
+    i_codes, i_table = _codes(np.array(nums, dtype=np.int64 if small_init else object), q_den)
+    initial = CodedValues(i_codes, i_table)
     entries = np.stack([e_prof, e_next, v_codes]).astype(np.int64).reshape(3, -1)
     return _Profiles(r_codes, r_table, entries, v_table, initial)
 
@@ -231,10 +236,9 @@ def _expand(en: Enumerator, prof: _Profiles, exact: bool) -> Layout:
     """Repeat each profile's reward and entries on the rows that play it."""
     cells = _cell_profiles(en)
     S = len(en.states)
-    dtype: Any = object if exact else np.float64
-    table = np.empty(len(prof.reward_table), dtype=dtype)
-    table[:] = prof.reward_table
-    reward = table[prof.reward[cells]].reshape((S, *en.counts))
+    r_codes = prof.reward[cells].reshape((S, *en.counts))
+    reward: Any = CodedValues(r_codes, prof.reward_table) if exact else np.asarray(
+        prof.reward_table, dtype=np.float64)[r_codes]
     e_prof, e_next, e_code = prof.entries
     n_prof = int(sum(en.sizes))
     lengths = np.bincount(e_prof, minlength=n_prof).astype(np.int64)
@@ -246,7 +250,7 @@ def _expand(en: Enumerator, prof: _Profiles, exact: bool) -> Layout:
     first = np.repeat(ptr[g], per_row)
     start_of_row = np.repeat(np.cumsum(per_row) - per_row, per_row)
     src = first + (np.arange(rows.size, dtype=np.int64) - start_of_row)
-    vtab = np.empty(len(prof.value_table), dtype=dtype)
-    vtab[:] = prof.value_table
-    values = vtab[e_code[src]].tolist()
+    v_codes = e_code[src]
+    values: Any = CodedValues(v_codes, prof.value_table) if exact else np.asarray(
+        prof.value_table, dtype=np.float64)[v_codes]
     return Layout(reward, rows, e_next[src], values, prof.initial, exact)

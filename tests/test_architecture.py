@@ -53,6 +53,7 @@ LAYER_OF: dict[str, str] = {
     # model: games, policies, their families and file formats
     "teamgames.game": "model",
     "teamgames.game_data": "model",
+    "teamgames.coded_values": "model",
     "teamgames.policy": "model",
     "teamgames.families": "model",
     "teamgames.family_registry": "model",
