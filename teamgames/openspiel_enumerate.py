@@ -37,6 +37,12 @@ from .memory import DEFAULT_MEMORY_LIMIT, check_memory, game_bytes
 
 __all__ = ["Enumerator", "rational", "state_line", "MAX_DENOMINATOR"]
 
+#: OpenSpiel's special player ids (``pyspiel.PlayerId``): ``current_player()`` of a chance node,
+#: a simultaneous node and a terminal state.  OpenSpiel defines ``is_chance_node()`` and
+#: ``is_simultaneous_node()`` as the first two tests; the walk asks ``is_terminal()`` only of a state
+#: whose player is not :data:`TERMINAL` (the player OpenSpiel's API gives a terminal state).
+CHANCE, SIMULTANEOUS, TERMINAL = -1, -2, -4
+
 #: Largest denominator of a float read as an exact rational.
 MAX_DENOMINATOR = 10_000
 
@@ -153,7 +159,8 @@ class Enumerator:
 
     def reach(self, state: Any, probs: tuple[float, ...], g: int, out: list[int]) -> None:
         """Append to ``out`` the outcomes of profile ``g`` reached from ``state`` through chance."""
-        if state.is_chance_node():
+        cp = state.current_player()
+        if cp == CHANCE:
             for a, p in state.chance_outcomes():
                 self.reach(state.child(a), (*probs, p), g, out)
             return
@@ -164,13 +171,13 @@ class Enumerator:
         pc = self._path_code.get(probs)
         if pc is None:
             pc = self._new(probs, self._path_code, self.paths, "probability")
-        if state.is_terminal():
+        if cp == TERMINAL or state.is_terminal():
             t = -1
         else:
             k = (str(state), state.move_number())
             t = self.index.get(k, -1)
             if t < 0:
-                t = self._add(state, k, rc)
+                t = self._add(state, k, rc, cp)
         out += (g, t, pc, rc)
 
     def _new(self, numbers: tuple[float, ...], codes: dict[tuple[float, ...], int],
@@ -183,19 +190,19 @@ class Enumerator:
         table.append(numbers)
         return c
 
-    def _add(self, state: Any, k: tuple[str, int], rc: int) -> int:
-        """Add a decision node (with the size checks); ``rc`` codes the team's returns there."""
+    def _add(self, state: Any, k: tuple[str, int], rc: int, mover: int) -> int:
+        """Add a decision node (with the size checks); ``rc`` codes the team's returns there,
+        ``mover`` is its current player (:data:`SIMULTANEOUS` at a simultaneous node)."""
         n = len(self.states)
         if n >= self.max_states:
             raise ResourceLimitError(
                 f"openspiel: {self.where} has more than {self.max_states} reachable states "
                 f"(max_states); choose smaller parameters")
-        simultaneous = bool(state.is_simultaneous_node())
+        simultaneous = mover == SIMULTANEOUS
         if simultaneous:
             legal = tuple([tuple(state.legal_actions(p)) for p in self.agents])
             ok = all(legal)
         else:
-            mover = state.current_player()
             legal = tuple([tuple(state.legal_actions(p)) if p == mover else () for p in self.agents])
             ok = any(legal)
         if not ok:
@@ -297,22 +304,22 @@ class Enumerator:
             acts = next(acts for acts in legal if acts)
             children = map(state.child, acts)
         for child, pos in zip(children, radix, strict=True):
-            g = g0 + pos
-            if child.is_chance_node():
-                self.reach(child, (), g, out)
+            cp = child.current_player()
+            if cp == CHANCE:
+                self.reach(child, (), g0 + pos, out)
                 continue
             ret = team_of(child.returns())
             rc = codes.get(ret)
             if rc is None:
                 rc = self._new(ret, codes, self.returns, "return")
-            if child.is_terminal():
-                out += (g, -1, 0, rc)
+            if cp == TERMINAL or child.is_terminal():
+                out += (g0 + pos, -1, 0, rc)
                 continue
             k = (str(child), child.move_number())
             t = index.get(k, -1)
             if t < 0:
-                t = self._add(child, k, rc)
-            out += (g, t, 0, rc)
+                t = self._add(child, k, rc, cp)
+            out += (g0 + pos, t, 0, rc)
 
     def _joint_children(self, state: Any, legal: tuple[tuple[int, ...], ...]) -> Iterator[Any]:
         """The children of a simultaneous node, one per joint action in OpenSpiel's player order
