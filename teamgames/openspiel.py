@@ -41,6 +41,7 @@ reward=sum of team returns``.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import functools
 import math
@@ -271,13 +272,11 @@ def _state_names(keys: Sequence[tuple[str, int]]) -> list[str]:
     gets ``" (move k)"``, and one still shared (strings that differ only in the padding of their
     lines) also ``" #i"``, its rank among them in the order of enumeration."""
     lines = [state_line(k[0]) for k in keys]
-    count: dict[str, int] = {}
-    for x in lines:
-        count[x] = count.get(x, 0) + 1
+    count = collections.Counter(lines)
+    if len(count) == len(lines):  # every line unique (the usual case)
+        return lines
     names = [x if count[x] == 1 else f"{x} (move {m})" for x, (_, m) in zip(lines, keys, strict=True)]
-    again: dict[str, int] = {}
-    for x in names:
-        again[x] = again.get(x, 0) + 1
+    again = collections.Counter(names)
     rank: dict[str, int] = {}
     for s, x in enumerate(names):
         if again[x] > 1:
@@ -368,7 +367,8 @@ def _build(en: Enumerator, agents: tuple[int, ...], source: str,
         initial=lay.initial, states=_state_names(list(en.index)), name=name, metadata=metadata,
         memory_limit=memory_limit)
     counts = tuple(en.counts)
-    legal_counts = tuple(tuple(max(1, len(acts)) for acts in legal) for legal in en.legal)
+    per_shape = [tuple(max(1, m) for m in lens) for _, lens in en.shapes]
+    legal_counts = tuple([per_shape[c] for c in en.shape_of])
     return OpenSpielImport(game=game, source=source, team=agents[:-1], adversary=agents[-1],
                            legal_counts=legal_counts,
                            _names=(tuple(en.states), tuple(en.legal), counts))

@@ -59,7 +59,7 @@ def rational(x: float, what: str, where: str) -> Fraction | float:
 
 def state_line(text: str) -> str:
     """OpenSpiel's state string on one line: lines stripped and joined by ``" | "``."""
-    return " | ".join(line.strip() for line in text.strip().splitlines())
+    return " | ".join([line.strip() for line in text.strip().splitlines()])
 
 
 class Enumerator:
@@ -130,6 +130,8 @@ class Enumerator:
         self._path_code: dict[tuple[float, ...], int] = {(): 0}
         self._return_code: dict[tuple[float, ...], int] = {}
         self._shape_code: dict[tuple[bool, tuple[int, ...]], int] = {}
+        self._shape_of_legal: dict[tuple[bool, tuple[tuple[int, ...], ...]], int] = {}  # -> shape
+        self._rows_per_state = 1  # the product of the action counts so far
         self._sizes: list[int] = []  # per shape code: its number of profiles
         self._radix: list[list[int] | None] = []  # per shape code, when first expanded
         self._rows_allowed: dict[bool, int] = {}  # per exactness: the most rows the limits allow
@@ -210,15 +212,18 @@ class Enumerator:
             raise GameValidationError(
                 f"openspiel: {self.where}: player {empty[0] if simultaneous else mover} has no legal "
                 f"action in the non-terminal state {printable(state_line(k[0]))[:60]!r}")
-        key = (simultaneous, tuple([len(acts) for acts in legal]))
-        shape = self._shape_code.get(key)
+        shape = self._shape_of_legal.get((simultaneous, legal))
         if shape is None:
-            shape = self._new_shape(key)
-        rows = (n + 1) * math.prod(self.counts)
+            key = (simultaneous, tuple([len(acts) for acts in legal]))
+            shape = self._shape_code.get(key)
+            if shape is None:
+                shape = self._new_shape(key)
+            self._shape_of_legal[simultaneous, legal] = shape
+            self._rows_per_state = math.prod(self.counts)
         allowed = self._rows_allowed.get(self.exact)
         if allowed is None:
             allowed = self._rows_allowed[self.exact] = self._most_rows(self.exact)
-        if rows > allowed:
+        if (n + 1) * self._rows_per_state > allowed:
             self._refuse(n + 1)
         self.index[k] = n
         self.states.append(state)
