@@ -170,3 +170,11 @@ def test_a_float_game_matches_float_arithmetic(tmp_path):
     # states of player 2 hold the terminal payoffs
     got = sorted(set(g.reward_matrix[g.reward_matrix != 0].tolist()))
     assert got == pytest.approx(sorted({x for x in expect_reward if x != 0}), abs=1e-12)
+
+
+def test_state_names_follow_the_documented_rule():
+    # one line per string (stripped lines joined by " | "); a line shared by several nodes gets
+    # " (move k)", and one still shared " #i" by rank in the order found (openspiel module docs)
+    keys = [("a\n b ", 1), ("a | b", 2), ("c\n", 0), (" a \n  b", 1)]
+    assert _state_names(keys) == ["a | b (move 1) #1", "a | b (move 2)", "c", "a | b (move 1) #2"]
+    assert _state_names([("x\ny", 3), ("z", 3)]) == ["x | y", "z"]
