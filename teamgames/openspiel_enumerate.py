@@ -26,7 +26,7 @@ import math
 import operator
 from array import array
 from fractions import Fraction
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -303,12 +303,16 @@ class Enumerator:
         g0 = self._n_profiles
         self._n_profiles += len(radix)
         out, index, codes, team_of = self._out, self.index, self._return_code, self.team_of
-        if self.shapes[shape][0]:
-            children = self._joint_children(state, legal)
-        else:
-            acts = next(acts for acts in legal if acts)
-            children = map(state.child, acts)
-        for child, pos in zip(children, radix, strict=True):
+        simultaneous = self.shapes[shape][0]
+        moves: list[Any] = self._joint_actions(legal) if simultaneous else list(
+            next(acts for acts in legal if acts))
+        clone, step = state.clone, state.child
+        for move, pos in zip(moves, radix, strict=True):
+            if simultaneous:
+                child = clone()
+                child.apply_actions(move)
+            else:
+                child = step(move)
             cp = child.current_player()
             if cp == CHANCE:
                 self.reach(child, (), g0 + pos, out)
@@ -326,15 +330,11 @@ class Enumerator:
                 t = self._add(child, k, rc, cp)
             out += (g0 + pos, t, 0, rc)
 
-    def _joint_children(self, state: Any, legal: tuple[tuple[int, ...], ...]) -> Iterator[Any]:
-        """The children of a simultaneous node, one per joint action in OpenSpiel's player order
-        (the joint actions of a legal-action tuple listed once, as ``apply_actions`` takes them)."""
+    def _joint_actions(self, legal: tuple[tuple[int, ...], ...]) -> list[list[int]]:
+        """The joint actions of a simultaneous node in OpenSpiel's player order, as
+        ``apply_actions`` takes them (listed once per tuple of legal actions)."""
         joint = self._joint.get(legal)
         if joint is None:
             by_player = [legal[i] for i in self._by_player]
             joint = self._joint[legal] = [list(acts) for acts in itertools.product(*by_player)]
-        clone = state.clone
-        for acts in joint:
-            child = clone()
-            child.apply_actions(acts)
-            yield child
+        return joint
