@@ -27,8 +27,8 @@ from sphinx.util.nodes import nested_parse_with_titles
 
 #: Public modules documented by ``teamgames-api``, in reading order.
 API_MODULES: tuple[str, ...] = (
-    "teamgames.game", "teamgames.game_data", "teamgames.families", "teamgames.family_registry",
-    "teamgames.policy", "teamgames.results",
+    "teamgames.game", "teamgames.game_data", "teamgames.coded_values", "teamgames.families",
+    "teamgames.family_registry", "teamgames.policy", "teamgames.results",
     "teamgames.io", "teamgames.io.numbers", "teamgames.io.json_reader", "teamgames.io.arrays",
     "teamgames.io.sparse", "teamgames.io.writing", "teamgames.io.game_format",
     "teamgames.io.policy_format", "teamgames.memory", "teamgames.evaluate", "teamgames.rounding", "teamgames.matrix_game",
