@@ -306,7 +306,8 @@ class Enumerator:
         simultaneous = self.shapes[shape][0]
         moves: list[Any] = self._joint_actions(legal) if simultaneous else list(
             next(acts for acts in legal if acts))
-        clone, step = state.clone, state.child
+        clone, step, code_of, node_of = state.clone, state.child, codes.get, index.get
+        chance, terminal = CHANCE, TERMINAL  # locals: this loop runs once per profile move
         for move, pos in zip(moves, radix, strict=True):
             if simultaneous:
                 child = clone()
@@ -314,18 +315,18 @@ class Enumerator:
             else:
                 child = step(move)
             cp = child.current_player()
-            if cp == CHANCE:
+            if cp == chance:
                 self.reach(child, (), g0 + pos, out)
                 continue
             ret = team_of(child.returns())
-            rc = codes.get(ret)
+            rc = code_of(ret)
             if rc is None:
                 rc = self._new(ret, codes, self.returns, "return")
-            if cp == TERMINAL or child.is_terminal():
+            if cp == terminal or child.is_terminal():
                 out += (g0 + pos, -1, 0, rc)
                 continue
             k = (str(child), child.move_number())
-            t = index.get(k, -1)
+            t = node_of(k, -1)
             if t < 0:
                 t = self._add(child, k, rc, cp)
             out += (g0 + pos, t, 0, rc)
