@@ -216,7 +216,10 @@ def _object_floats(objects: Sequence[Any], index_of: Any, field_name: str, *,
 def _raise_float_error(x: Any, index: list[int], field_name: str) -> None:
     """Raise the error of converting ``x`` (which failed), naming the entry at ``index``."""
     where = f"{field_name}{index}"
-    to_fraction(x, where=where)  # raises again, naming the entry's index, unless x overflowed
+    try:
+        to_fraction(x, where=where)  # raises again, naming the entry's index, unless x overflowed
+    except OverflowError:
+        pass
     raise GameValidationError(f"{where}: entry {x!r} overflows a float") from None
 
 
