@@ -358,12 +358,12 @@ def parse_transition(transition: Any, *, n_states: int, t_actions: tuple[int, ..
             if table is None:
                 return rows, cols, vals, None
             zero = np.array([v is not None and v == 0 for v in table.tolist()], dtype=bool)
-            return _positive(rows, cols, vals, list(raw.decode(table).tolist()),
+            return _positive(rows, cols, vals, raw.decode(table).tolist(),
                              zero[raw.codes] if zero.any() else None)
         ex = exact_array(raw)
         if ex is None:
             return rows, cols, vals, None
-        listed = list(ex.tolist())
+        listed = ex.tolist()
         return _positive(rows, cols, vals, listed, np.array([v == 0 for v in listed], dtype=bool))
     if isinstance(transition, dict):
         if set(transition) != {"sparse"}:
