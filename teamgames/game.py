@@ -246,6 +246,14 @@ def _transition_matrix(transition: Any, *, n_states: int, t_actions: tuple[int, 
     return P, rows, cols, (vals_exact if check_exact else None)
 
 
+def _forward_only(rows: NDArray[np.int64], cols: NDArray[np.int64], block: int) -> bool:
+    """Whether every entry (flat row ``(s, j, b)`` of ``block`` rows per state, next state ``s'``)
+    has ``s' > s``: then no cycle exists (states strictly increase along every play), a
+    sufficient test for :func:`~teamgames.game_graph.require_surely_ends`.  ``rows``/``cols`` may
+    hold entries of probability 0 (a superset of the edges): the test stays sufficient."""
+    return bool(np.all(np.asarray(cols) > np.asarray(rows) // block))
+
+
 @dataclass(frozen=True, eq=False)
 class TeamGame:
     """An immutable team-minimax stochastic game.
@@ -375,7 +383,9 @@ class TeamGame:
         P, rows, cols, vals_exact = _transition_matrix(
             transition, n_states=n_states, t_actions=t_actions, b_actions=b_actions,
             check_exact=r_exact is not None)
-        if gamma == 1:  # allowed exactly when the state graph is acyclic (every play ends)
+        # gamma = 1 is allowed exactly when the state graph is acyclic (every play ends); edges
+        # that all go to later states (an OpenSpiel import's, in the order found) prove it at once
+        if gamma == 1 and not _forward_only(rows, cols, n_joint * b_actions):
             require_surely_ends(P if vals_exact is None else pattern_matrix(rows, cols, P.shape), names)
         p0, init_exact = initial_distribution(initial, names)
         exact: ExactData | None = None
