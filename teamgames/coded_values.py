@@ -48,7 +48,9 @@ class CodedValues:
     __slots__ = ("codes", "table")
 
     def __init__(self, codes: Any, table: Sequence[Any]) -> None:
-        self.codes: NDArray[Any] = np.asarray(codes)
+        c = np.asarray(codes)
+        # an empty list gives a float array: no entry, so no code to refuse
+        self.codes: NDArray[Any] = c.astype(np.int64) if c.size == 0 else c
         self.table: tuple[Any, ...] = tuple(table)
 
     @property

@@ -173,3 +173,10 @@ def test_a_transition_table_of_another_shape_is_refused():
     msg = _message(reward=np.zeros((1, 1, 2), dtype=np.int64),
                    transition=(np.array([0, 1]), np.array([0, 0]), values))
     assert msg == "transition: (rows, cols, values) must be 1-D of one length"
+
+
+def test_an_empty_transition_table_builds_a_game_that_ends_at_once():
+    g = TeamGame.from_arrays(reward=CodedValues(np.zeros((1, 1, 1), dtype=np.int64), ["1/3"]),
+                             transition=(np.array([], dtype=np.int64), np.array([], dtype=np.int64),
+                                         CodedValues([], [])), discount=1)
+    assert g.exact.reward.reshape(-1).tolist() == [F(1, 3)] and g.transition_matrix.nnz == 0
