@@ -178,3 +178,20 @@ def test_state_names_follow_the_documented_rule():
     keys = [("a\n b ", 1), ("a | b", 2), ("c\n", 0), (" a \n  b", 1)]
     assert _state_names(keys) == ["a | b (move 1) #1", "a | b (move 2)", "c", "a | b (move 1) #2"]
     assert _state_names([("x\ny", 3), ("z", 3)]) == ["x | y", "z"]
+
+
+def test_the_layout_hands_over_the_distinct_values_once_each():
+    # an exact import gives from_arrays codes into its distinct values (the fast path of
+    # teamgames.coded_values); decoded, they are the imported game's exact data
+    from teamgames.coded_values import CodedValues
+    from teamgames.openspiel_enumerate import Enumerator
+    from teamgames.openspiel_layout import layout
+
+    spec = "goofspiel(players=3,num_cards=3,imp_info=False,points_order=random)"
+    g = import_openspiel(spec, team=[0, 1], adversary=2).game
+    lay = layout(Enumerator(pyspiel.load_game(spec), (0, 1, 2), 10_000).run())
+    assert isinstance(lay.reward, CodedValues) and isinstance(lay.values, CodedValues)
+    assert len(lay.reward.table) == len(set(g.exact.reward.reshape(-1).tolist()))
+    assert lay.reward.decode().reshape(g.exact.reward.shape).tolist() == g.exact.reward.tolist()
+    assert tuple(lay.values.decode().tolist()) == g.exact.transition_values
+    assert tuple(lay.initial.decode().tolist()) == g.exact.initial
