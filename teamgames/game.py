@@ -246,6 +246,14 @@ def _transition_matrix(transition: Any, *, n_states: int, t_actions: tuple[int, 
     return P, rows, cols, (vals_exact if check_exact else None)
 
 
+def _forward_only(rows: NDArray[np.int64], cols: NDArray[np.int64], block: int) -> bool:
+    """Whether every entry (flat row ``(s, j, b)`` of ``block`` rows per state, next state ``s'``)
+    has ``s' > s``: then no cycle exists (states strictly increase along every play), a
+    sufficient test for :func:`~teamgames.game_graph.require_surely_ends`.  ``rows``/``cols`` may
+    hold entries of probability 0 (a superset of the edges): the test stays sufficient."""
+    return bool(np.all(np.asarray(cols) > np.asarray(rows) // block))
+
+
 @dataclass(frozen=True, eq=False)
 class TeamGame:
     """An immutable team-minimax stochastic game.
@@ -325,6 +333,10 @@ class TeamGame:
             for a game that surely ends (no cycle among its states, :mod:`teamgames.game_graph`).
         initial
             A state index, a state name, or a length-``S`` distribution.  Defaults to state 0.
+            Any array of numbers here (``reward``, the values of a transition triple, ``initial``)
+            may be a :class:`~teamgames.coded_values.CodedValues` (integer codes into a table of
+            the distinct values): each used value is then converted and checked once, with the
+            result and the errors of the array ``table[codes]``.
         team_actions, adversary_actions
             Action counts; inferred from ``reward``'s shape when omitted.
         states
@@ -371,12 +383,9 @@ class TeamGame:
         P, rows, cols, vals_exact = _transition_matrix(
             transition, n_states=n_states, t_actions=t_actions, b_actions=b_actions,
             check_exact=r_exact is not None)
-        if vals_exact is not None:  # the exact data keeps only positive entries, as the float P
-            keep = [k for k, v in enumerate(vals_exact) if v != 0]
-            if len(keep) < len(vals_exact):
-                rows, cols = rows[keep], cols[keep]
-                vals_exact = [vals_exact[k] for k in keep]
-        if gamma == 1:  # allowed exactly when the state graph is acyclic (every play ends)
+        # gamma = 1 is allowed exactly when the state graph is acyclic (every play ends); edges
+        # that all go to later states (an OpenSpiel import's, in the order found) prove it at once
+        if gamma == 1 and not _forward_only(rows, cols, n_joint * b_actions):
             require_surely_ends(P if vals_exact is None else pattern_matrix(rows, cols, P.shape), names)
         p0, init_exact = initial_distribution(initial, names)
         exact: ExactData | None = None

@@ -28,11 +28,20 @@ from array import array
 from fractions import Fraction
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .errors import GameValidationError, ResourceLimitError, printable
 from .game import MAX_JOINT_ROWS
 from .memory import DEFAULT_MEMORY_LIMIT, check_memory, game_bytes
 
 __all__ = ["Enumerator", "rational", "state_line", "MAX_DENOMINATOR"]
+
+#: OpenSpiel's special player ids (``pyspiel.PlayerId``): ``current_player()`` of a chance node,
+#: a simultaneous node and a terminal state.  OpenSpiel defines ``is_chance_node()`` and
+#: ``is_simultaneous_node()`` as the first two tests; the walk asks ``is_terminal()`` only of a state
+#: whose player is not :data:`TERMINAL` (the player OpenSpiel's API gives a terminal state).
+CHANCE, SIMULTANEOUS, TERMINAL = -1, -2, -4
 
 #: Largest denominator of a float read as an exact rational.
 MAX_DENOMINATOR = 10_000
@@ -50,7 +59,7 @@ def rational(x: float, what: str, where: str) -> Fraction | float:
 
 def state_line(text: str) -> str:
     """OpenSpiel's state string on one line: lines stripped and joined by ``" | "``."""
-    return " | ".join(line.strip() for line in text.strip().splitlines())
+    return " | ".join([line.strip() for line in text.strip().splitlines()])
 
 
 class Enumerator:
@@ -112,13 +121,17 @@ class Enumerator:
         self.shape_of = array("q")
         self.shapes: list[tuple[bool, tuple[int, ...]]] = []
         self.base: list[int] = []
-        self.outcomes = array("q")
+        self.outcomes: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._out: list[int] = []  # the outcomes, flat, as the walk finds them
+        self._joint: dict[tuple[tuple[int, ...], ...], list[list[int]]] = {}  # joint actions of a legal tuple
         self.initial: list[tuple[int, int]] = []
         self.paths: list[tuple[float, ...]] = [()]
         self.returns: list[tuple[float, ...]] = []
         self._path_code: dict[tuple[float, ...], int] = {(): 0}
         self._return_code: dict[tuple[float, ...], int] = {}
         self._shape_code: dict[tuple[bool, tuple[int, ...]], int] = {}
+        self._shape_of_legal: dict[tuple[bool, tuple[tuple[int, ...], ...]], int] = {}  # -> shape
+        self._rows_per_state = 1  # the product of the action counts so far
         self._sizes: list[int] = []  # per shape code: its number of profiles
         self._radix: list[list[int] | None] = []  # per shape code, when first expanded
         self._rows_allowed: dict[bool, int] = {}  # per exactness: the most rows the limits allow
@@ -133,7 +146,7 @@ class Enumerator:
     # ------------------------------------------------------------------ the walk
     def run(self) -> "Enumerator":
         """Walk every reachable decision node (breadth first; the node list grows as it is walked)."""
-        found = array("q")
+        found: list[int] = []
         self.reach(self.game.new_initial_state(), (), -1, found)
         self.initial = [(found[i + 1], found[i + 2]) for i in range(0, len(found), 4)]
         if any(t < 0 for t, _ in self.initial):
@@ -142,11 +155,14 @@ class Enumerator:
         while s < len(self.states):
             self._expand(s)
             s += 1
+        self.outcomes = np.array(self._out, dtype=np.int64)
+        self._out = []
         return self
 
-    def reach(self, state: Any, probs: tuple[float, ...], g: int, out: "array[int]") -> None:
+    def reach(self, state: Any, probs: tuple[float, ...], g: int, out: list[int]) -> None:
         """Append to ``out`` the outcomes of profile ``g`` reached from ``state`` through chance."""
-        if state.is_chance_node():
+        cp = state.current_player()
+        if cp == CHANCE:
             for a, p in state.chance_outcomes():
                 self.reach(state.child(a), (*probs, p), g, out)
             return
@@ -157,14 +173,14 @@ class Enumerator:
         pc = self._path_code.get(probs)
         if pc is None:
             pc = self._new(probs, self._path_code, self.paths, "probability")
-        if state.is_terminal():
+        if cp == TERMINAL or state.is_terminal():
             t = -1
         else:
-            k = (str(state), int(state.move_number()))
+            k = (str(state), state.move_number())
             t = self.index.get(k, -1)
             if t < 0:
-                t = self._add(state, k, rc)
-        out.extend((g, t, pc, rc))
+                t = self._add(state, k, rc, cp)
+        out += (g, t, pc, rc)
 
     def _new(self, numbers: tuple[float, ...], codes: dict[tuple[float, ...], int],
              table: list[tuple[float, ...]], what: str) -> int:
@@ -176,19 +192,19 @@ class Enumerator:
         table.append(numbers)
         return c
 
-    def _add(self, state: Any, k: tuple[str, int], rc: int) -> int:
-        """Add a decision node (with the size checks); ``rc`` codes the team's returns there."""
+    def _add(self, state: Any, k: tuple[str, int], rc: int, mover: int) -> int:
+        """Add a decision node (with the size checks); ``rc`` codes the team's returns there,
+        ``mover`` is its current player (:data:`SIMULTANEOUS` at a simultaneous node)."""
         n = len(self.states)
         if n >= self.max_states:
             raise ResourceLimitError(
                 f"openspiel: {self.where} has more than {self.max_states} reachable states "
                 f"(max_states); choose smaller parameters")
-        simultaneous = bool(state.is_simultaneous_node())
+        simultaneous = mover == SIMULTANEOUS
         if simultaneous:
             legal = tuple([tuple(state.legal_actions(p)) for p in self.agents])
             ok = all(legal)
         else:
-            mover = state.current_player()
             legal = tuple([tuple(state.legal_actions(p)) if p == mover else () for p in self.agents])
             ok = any(legal)
         if not ok:
@@ -196,15 +212,18 @@ class Enumerator:
             raise GameValidationError(
                 f"openspiel: {self.where}: player {empty[0] if simultaneous else mover} has no legal "
                 f"action in the non-terminal state {printable(state_line(k[0]))[:60]!r}")
-        key = (simultaneous, tuple([len(acts) for acts in legal]))
-        shape = self._shape_code.get(key)
+        shape = self._shape_of_legal.get((simultaneous, legal))
         if shape is None:
-            shape = self._new_shape(key)
-        rows = (n + 1) * math.prod(self.counts)
+            key = (simultaneous, tuple([len(acts) for acts in legal]))
+            shape = self._shape_code.get(key)
+            if shape is None:
+                shape = self._new_shape(key)
+            self._shape_of_legal[simultaneous, legal] = shape
+            self._rows_per_state = math.prod(self.counts)
         allowed = self._rows_allowed.get(self.exact)
         if allowed is None:
             allowed = self._rows_allowed[self.exact] = self._most_rows(self.exact)
-        if rows > allowed:
+        if (n + 1) * self._rows_per_state > allowed:
             self._refuse(n + 1)
         self.index[k] = n
         self.states.append(state)
@@ -275,19 +294,48 @@ class Enumerator:
         return radix
 
     def _expand(self, s: int) -> None:
-        """Record the outcomes of every profile of node ``s``."""
+        """Record the outcomes of every profile of node ``s``.
+
+        The same as :meth:`reach` on every child, with what a decision child needs inlined
+        (no chance path: its code is 0) -- this loop is the walk's own cost per profile move."""
         state, legal, shape = self.states[s], self.legal[s], self.shape_of[s]
         radix = self._radix_of(shape)
         g0 = self._n_profiles
         self._n_profiles += len(radix)
-        reach, out = self.reach, self.outcomes
-        if self.shapes[shape][0]:
+        out, index, codes, team_of = self._out, self.index, self._return_code, self.team_of
+        simultaneous = self.shapes[shape][0]
+        moves: list[Any] = self._joint_actions(legal) if simultaneous else list(
+            next(acts for acts in legal if acts))
+        clone, step, code_of, node_of = state.clone, state.child, codes.get, index.get
+        chance, terminal = CHANCE, TERMINAL  # locals: this loop runs once per profile move
+        for move, pos in zip(moves, radix, strict=True):
+            if simultaneous:
+                child = clone()
+                child.apply_actions(move)
+            else:
+                child = step(move)
+            cp = child.current_player()
+            if cp == chance:
+                self.reach(child, (), g0 + pos, out)
+                continue
+            ret = team_of(child.returns())
+            rc = code_of(ret)
+            if rc is None:
+                rc = self._new(ret, codes, self.returns, "return")
+            if cp == terminal or child.is_terminal():
+                out += (g0 + pos, -1, 0, rc)
+                continue
+            k = (str(child), child.move_number())
+            t = node_of(k, -1)
+            if t < 0:
+                t = self._add(child, k, rc, cp)
+            out += (g0 + pos, t, 0, rc)
+
+    def _joint_actions(self, legal: tuple[tuple[int, ...], ...]) -> list[list[int]]:
+        """The joint actions of a simultaneous node in OpenSpiel's player order, as
+        ``apply_actions`` takes them (listed once per tuple of legal actions)."""
+        joint = self._joint.get(legal)
+        if joint is None:
             by_player = [legal[i] for i in self._by_player]
-            for acts, pos in zip(itertools.product(*by_player), radix, strict=True):
-                child = state.clone()
-                child.apply_actions(list(acts))
-                reach(child, (), g0 + pos, out)
-        else:
-            acts = next(acts for acts in legal if acts)
-            for a, pos in zip(acts, radix, strict=True):
-                reach(state.child(a), (), g0 + pos, out)
+            joint = self._joint[legal] = [list(acts) for acts in itertools.product(*by_player)]
+        return joint
