@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from .game import TeamGame
@@ -85,6 +84,8 @@ def _longest_duration(game: TeamGame) -> NDArray[np.float64] | None:
     """``h = 1 + gamma max_rows P h`` by policy iteration on the duration MDP (every agent
     maximizing the discounted number of steps); None if a solve fails (a probability-one cycle at
     ``gamma = 1``) or it does not settle."""
+    import scipy.sparse.linalg as spla  # on first use: with scipy.linalg, about 30 ms of import
+
     S = game.n_states
     gamma = float(game.discount)
     P = sp.csr_array(game.transition_matrix)
