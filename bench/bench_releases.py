@@ -11,6 +11,10 @@ Each child reports its wall and CPU seconds (``time.process_time``) and what it 
 table gives the median CPU seconds per checkout (wall seconds for the workload on workers, whose
 CPU time is mostly not the parent's) and the ratio to this tree's, and the results
 (the certified intervals) so that a faster checkout can be seen to compute the same thing.
+Each workload's second line is its whole process (the CPU seconds since the process started;
+wall seconds since the toolkit's import, for the workload on workers): a module that one
+checkout imports on first use is paid inside the workload's own clock, where another pays it
+with the package's import, before that clock starts; the whole process counts both alike.
 Results go to ``bench/results/bench_releases.json``.  Only the public API that every listed
 checkout has is used: the workloads are the decentralized solver on random stochastic games
 (the 1,000-state floor's game, and 5,000 states on 2 workers), the chain of the audit at m = n
@@ -32,6 +36,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 from _trees import checkout
+
+#: The child's wall clock for its whole process: taken before the toolkit is imported (only the
+#: standard library is loaded by then, the same for every checkout).
+T_START = time.perf_counter()
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results" / "bench_releases.json"
@@ -138,6 +146,12 @@ def _run(name: str, tree: Path, cap: float) -> dict[str, Any]:
     return dict(json.loads(lines[-1]))
 
 
+def _medians(runs: dict[str, list[dict[str, Any]]], key: str) -> dict[str, float | None]:
+    """Per checkout, the median of ``key`` over its runs (None when a run has none)."""
+    return {ref: (statistics.median(r[key] for r in rs) if all(r.get(key) is not None for r in rs)
+                  else None) for ref, rs in runs.items()}
+
+
 def _line(name: str, refs: list[str], med: dict[str, float | None],
           runs: dict[str, list[dict[str, Any]]]) -> str:
     """One table row, within 100 columns: the median per checkout and its ratio to this tree's."""
@@ -162,14 +176,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", help="workload names (default: all)")
     args = ap.parse_args(argv)
     if args.case:
-        print(json.dumps(WORKLOADS[args.case]()))
+        out = WORKLOADS[args.case]()
+        # the whole process as well: a module imported on first use is paid inside the workload's
+        # clock, one imported with the package outside it; the process total counts both alike
+        out["process_seconds"], out["process_cpu"] = time.perf_counter() - T_START, time.process_time()
+        print(json.dumps(out))
         return 0
     refs = [*args.refs, "HEAD"]
     trees = {ref: checkout(ref) for ref in refs}
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []
     print(f"{'median CPU s (x this tree)':27}" + "".join(f"{ref[:13]:>15}" for ref in refs))
-    print("(wall seconds for the workloads on workers, whose CPU time is not the parent's)")
+    print("(wall seconds for the workloads on workers, whose CPU time is not the parent's; each")
+    print(" second line: the whole process, interpreter start and imports included)")
     for name in WORKLOADS:
         if args.only and name not in args.only:
             continue
@@ -178,10 +197,12 @@ def main(argv: list[str] | None = None) -> int:
             for ref in refs:
                 runs[ref].append(_run(name, trees[ref], args.cap))
         key = "seconds" if name in WALL else "cpu"   # a parent's CPU misses its workers' share
-        med = {ref: (statistics.median(r[key] for r in rs) if all(r[key] is not None for r in rs)
-                     else None) for ref, rs in runs.items()}
-        rows.append({"workload": name, "runs": runs, f"median_{key}": med})
+        med = _medians(runs, key)
+        whole = _medians(runs, f"process_{key}")
+        rows.append({"workload": name, "runs": runs, f"median_{key}": med,
+                     f"median_process_{key}": whole})
         print(_line(name, refs, med, runs), flush=True)
+        print(_line("  whole process", refs, whole, runs), flush=True)
     load1 = os.getloadavg()[0]
     print(f"{args.repeats} runs each; load average (1 min) {load0:.2f} before, {load1:.2f} after")
     meta = {"started": started, "load_1min_before": load0, "load_1min_after": load1,
